@@ -1,0 +1,167 @@
+"""C99 emission of CasADi SX functions, in double and true float32 flavours.
+
+Each function becomes straight-line C over scalar locals, taking its inputs and outputs as flat
+arrays::
+
+    int <model>_<name>(const real *in, real *out);   /* returns 0 */
+
+No malloc, no globals, no state: ``in`` is the concatenation of the named inputs and ``out`` of
+the outputs (column-major), with offsets given as macros in the header. The float flavour writes
+``f``-suffixed literals and the ``f`` libm calls (``sqrtf``, ``expf``, ...), so its object needs
+no double-precision routine (checked with ``nm -u`` in tests/test_codegen.py); CasADi's own
+generator with ``casadi_real=float`` would still call ``pow``/``sqrt`` in double.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+BANNER_RULE = "/* " + "=" * 90 + " */"
+
+
+@dataclass(frozen=True)
+class Flavour:
+    suffix: str  # appended to the model prefix of every symbol: "" or "_f32"
+    real: str
+
+    def literal(self, value: float) -> str:
+        if not np.isfinite(value):
+            raise ValueError(f"non-finite constant {value} in an emitted expression")
+        if self.real == "double":
+            text = repr(float(value))
+            return text if any(c in text for c in ".en") else text + ".0"
+        text = np.format_float_scientific(np.float32(value), unique=True, trim="0")
+        if "." not in text:
+            text = text.replace("e", ".0e")
+        return text + "f"
+
+    def math(self, name: str) -> str:
+        return name if self.real == "double" else name + "f"
+
+
+DOUBLE = Flavour("", "double")
+FLOAT32 = Flavour("_f32", "float")
+FLAVOURS = (DOUBLE, FLOAT32)
+
+# op -> (category for the operation count, C template with {0}, {1} for the operands)
+_OPS = {
+    ca.OP_ASSIGN: (None, "{0}"),
+    ca.OP_ADD: ("add", "{0} + {1}"),
+    ca.OP_SUB: ("add", "{0} - {1}"),
+    ca.OP_MUL: ("mul", "{0} * {1}"),
+    ca.OP_DIV: ("div", "{0} / {1}"),
+    ca.OP_NEG: ("add", "-{0}"),
+    ca.OP_TWICE: ("add", "{0} + {0}"),
+    ca.OP_SQ: ("mul", "{0} * {0}"),
+    ca.OP_INV: ("div", "{one} / {0}"),
+    ca.OP_EXP: ("transcendental", "{exp}({0})"),
+    ca.OP_LOG: ("transcendental", "{log}({0})"),
+    ca.OP_EXPM1: ("transcendental", "{expm1}({0})"),
+    ca.OP_LOG1P: ("transcendental", "{log1p}({0})"),
+    ca.OP_POW: ("transcendental", "{pow}({0}, {1})"),
+    ca.OP_CONSTPOW: ("transcendental", "{pow}({0}, {1})"),
+    ca.OP_SIN: ("transcendental", "{sin}({0})"),
+    ca.OP_COS: ("transcendental", "{cos}({0})"),
+    ca.OP_TAN: ("transcendental", "{tan}({0})"),
+    ca.OP_TANH: ("transcendental", "{tanh}({0})"),
+    ca.OP_ATAN2: ("transcendental", "{atan2}({0}, {1})"),
+    ca.OP_SQRT: ("sqrt", "{sqrt}({0})"),
+    ca.OP_FABS: ("compare", "{fabs}({0})"),
+    ca.OP_FMIN: ("compare", "{fmin}({0}, {1})"),
+    ca.OP_FMAX: ("compare", "{fmax}({0}, {1})"),
+    ca.OP_SIGN: ("compare", "({0} > {zero} ? {one} : ({0} < {zero} ? -{one} : {zero}))"),
+    ca.OP_COPYSIGN: ("compare", "{copysign}({0}, {1})"),
+    ca.OP_LT: ("compare", "({0} < {1})"),
+    ca.OP_LE: ("compare", "({0} <= {1})"),
+    ca.OP_EQ: ("compare", "({0} == {1})"),
+    ca.OP_NE: ("compare", "({0} != {1})"),
+    ca.OP_NOT: ("compare", "(!{0})"),
+    ca.OP_AND: ("compare", "({0} && {1})"),
+    ca.OP_OR: ("compare", "({0} || {1})"),
+    ca.OP_IF_ELSE_ZERO: ("select", "({0} ? {1} : {zero})"),
+}
+_MATH = ("exp", "log", "expm1", "log1p", "pow", "sin", "cos", "tan", "tanh", "atan2", "sqrt",
+         "fabs", "fmin", "fmax", "copysign")
+CATEGORIES = ("add", "mul", "div", "sqrt", "transcendental", "compare", "select")
+
+
+@dataclass
+class EmittedFunction:
+    c_name: str
+    body: str
+    operations: dict[str, int]
+    n_work: int
+
+
+def operation_count(f: ca.Function) -> dict[str, int]:
+    """Arithmetic operations of an SX function by category, plus their total."""
+    counts = {c: 0 for c in CATEGORIES}
+    for k in range(f.n_instructions()):
+        op = f.instruction_id(k)
+        if op in (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_PARAMETER):
+            continue
+        if op not in _OPS:
+            raise NotImplementedError(f"{f.name()}: CasADi operation {op} has no C template")
+        cat = _OPS[op][0]
+        if cat:
+            counts[cat] += 1
+    counts["total"] = sum(counts[c] for c in CATEGORIES)
+    return counts
+
+
+def _offsets(sizes: list[int]) -> list[int]:
+    out, acc = [], 0
+    for s in sizes:
+        out.append(acc)
+        acc += s
+    return out
+
+
+def emit_function(f: ca.Function, c_name: str, flavour: Flavour, comment: str) -> EmittedFunction:
+    """Straight-line C for the SX function ``f`` (dense inputs and outputs)."""
+    for i in range(f.n_in()):
+        if not f.sparsity_in(i).is_dense():
+            raise ValueError(f"{f.name()}: input {f.name_in(i)} must be dense")
+    for i in range(f.n_out()):
+        if not f.sparsity_out(i).is_dense():
+            raise ValueError(f"{f.name()}: output {f.name_out(i)} must be dense")
+    in_off = _offsets([f.nnz_in(i) for i in range(f.n_in())])
+    out_off = _offsets([f.nnz_out(i) for i in range(f.n_out())])
+    names = {m: flavour.math(m) for m in _MATH}
+    names["zero"] = flavour.literal(0.0)
+    names["one"] = flavour.literal(1.0)
+    real = flavour.real
+    lines = []
+    used: set[int] = set()
+    for k in range(f.n_instructions()):
+        op = f.instruction_id(k)
+        ins = f.instruction_input(k)
+        outs = f.instruction_output(k)
+        if op == ca.OP_INPUT:
+            lines.append(f"  w{outs[0]} = in[{in_off[ins[0]] + ins[1]}];")
+            used.add(outs[0])
+        elif op == ca.OP_OUTPUT:
+            lines.append(f"  out[{out_off[outs[0]] + outs[1]}] = w{ins[0]};")
+        elif op == ca.OP_CONST:
+            lines.append(f"  w{outs[0]} = {flavour.literal(f.instruction_constant(k))};")
+            used.add(outs[0])
+        else:
+            template = _OPS[op][1]
+            operands = [f"w{i}" for i in ins]
+            lines.append(f"  w{outs[0]} = " + template.format(*operands, **names) + ";")
+            used.add(outs[0])
+    decl = ""
+    if used:
+        ws = [f"w{i}" for i in sorted(used)]
+        decl_lines = []
+        for j in range(0, len(ws), 12):
+            decl_lines.append(f"  {real} " + ", ".join(ws[j:j + 12]) + ";")
+        decl = "\n".join(decl_lines) + "\n"
+    body = (
+        f"{comment}\n"
+        f"int {c_name}(const {real} *in, {real} *out)\n{{\n"
+        f"{decl}  (void)in;\n" + "\n".join(lines) + "\n  return 0;\n}\n"
+    )
+    return EmittedFunction(c_name, body, operation_count(f), len(used))

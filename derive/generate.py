@@ -1,0 +1,230 @@
+"""Generate ``generated/<model>/`` from ``models/<model>.toml``.
+
+Per model: ``<model>.c/.h`` (double), ``<model>_f32.c/.h`` (float32) and ``manifest.json``.
+Output is a pure function of the model's canonical content and of the generator's sources
+(``derive/*.py``), so regeneration is byte-identical. Like acados, the hashes in the manifest
+decide whether a model must be regenerated. Files are written to a temporary folder and moved
+into place only when all of them are complete.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import casadi as ca
+import sympy as sp
+
+from . import __version__
+from .catalog import functions_for
+from .emit_c import BANNER_RULE, FLAVOURS, Flavour, emit_function, operation_count
+from .modelfile import Model, load_model
+
+DERIVE_DIR = Path(__file__).resolve().parent
+PROJECT_ROOT = DERIVE_DIR.parent
+MODELS_DIR = PROJECT_ROOT / "models"
+GENERATED_DIR = PROJECT_ROOT / "generated"
+
+
+def generator_hash() -> str:
+    """SHA-256 over the generator's own sources and the versions of the libraries it runs on."""
+    h = hashlib.sha256()
+    h.update(f"pneupass {__version__} sympy {sp.__version__} casadi {ca.__version__}\n".encode())
+    for path in sorted(DERIVE_DIR.glob("*.py")):
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def model_paths(names: list[str] | None = None) -> list[Path]:
+    """Model files by name (``hpa_iso``) or path; all of ``models/`` when ``names`` is empty."""
+    if not names:
+        return sorted(MODELS_DIR.glob("*.toml"))
+    out = []
+    for n in names:
+        p = Path(n)
+        if p.suffix != ".toml":
+            p = MODELS_DIR / f"{n}.toml"
+        out.append(p)
+    return out
+
+
+def _banner(model: Model, flavour: Flavour, ghash: str, counts: list[tuple[str, int]], what: str) -> str:
+    listing = "\n".join(f" *   {name:<28s} {n:6d}" for name, n in counts)
+    return (
+        f"{BANNER_RULE}\n"
+        f"/* GENERATED FILE - DO NOT EDIT. {what} of model '{model.name}' ({flavour.real}).\n"
+        f" * Made by pneupass {__version__} (sympy {sp.__version__}, casadi {ca.__version__}) from\n"
+        f" * models/{model.path.name}; edit that file or derive/ and run `make generate`.\n"
+        f" * model hash:     {model.hash}\n"
+        f" * generator hash: {ghash}\n"
+        f" * Arithmetic operations per function:\n{listing}\n"
+        f" */\n{BANNER_RULE}\n"
+    )
+
+
+def _port_comment(ports) -> str:
+    return ", ".join(f"{p.name}[{p.size}] ({p.unit})" if p.size > 1 else f"{p.name} ({p.unit})" for p in ports)
+
+
+def render(model: Model) -> dict[str, bytes]:
+    """All files of ``generated/<model>/`` as bytes, keyed by file name."""
+    ghash = generator_hash()
+    specs = functions_for(model)
+    functions = [(spec, spec.casadi_function()) for spec in specs]
+    files: dict[str, bytes] = {}
+    manifest_functions = []
+    for flavour in FLAVOURS:
+        base = f"{model.name}{flavour.suffix}"
+        guard = f"PNEUPASS_{base.upper()}_H"
+        bodies, counts, header_parts = [], [], []
+        for spec, f in functions:
+            c_name = f"{base}_{spec.name}"
+            ops = operation_count(f)
+            ops_comment = ", ".join(f"{k} {v}" for k, v in ops.items() if v and k != "total")
+            comment = (f"/* {c_name}: {spec.doc}. {spec.source}\n"
+                       f" *   in:  {_port_comment(spec.inputs)}\n"
+                       f" *   out: {_port_comment(spec.outputs)}\n"
+                       f" *   operations: {ops['total']} ({ops_comment}) */")
+            emitted = emit_function(f, c_name, flavour, comment)
+            bodies.append(emitted.body)
+            counts.append((spec.name, ops["total"]))
+            macro = c_name.upper()
+            n_in = sum(p.size for p in spec.inputs)
+            n_out = sum(p.size for p in spec.outputs)
+            lines = [comment,
+                     f"#define {macro}_N_IN {n_in}",
+                     f"#define {macro}_N_OUT {n_out}",
+                     f"#define {macro}_N_WORK {emitted.n_work}  /* scalar temporaries on the stack */"]
+            off = 0
+            for p in spec.inputs:
+                lines.append(f"#define {macro}_IN_{p.name.upper()} {off}")
+                off += p.size
+            off = 0
+            for p in spec.outputs:
+                lines.append(f"#define {macro}_OUT_{p.name.upper()} {off}")
+                off += p.size
+            lines.append(f"int {c_name}(const {flavour.real} *in, {flavour.real} *out);")
+            header_parts.append("\n".join(lines))
+            if flavour is FLAVOURS[0]:
+                manifest_functions.append({
+                    "name": spec.name, "doc": spec.doc, "source": spec.source,
+                    "inputs": [], "outputs": [], "n_in": n_in, "n_out": n_out,
+                    "n_work": emitted.n_work, "operations": ops,
+                })
+                o = 0
+                for p in spec.inputs:
+                    manifest_functions[-1]["inputs"].append(p.as_json(o))
+                    o += p.size
+                o = 0
+                for p in spec.outputs:
+                    manifest_functions[-1]["outputs"].append(p.as_json(o))
+                    o += p.size
+        c_text = (_banner(model, flavour, ghash, counts, "C source")
+                  + f'#include <math.h>\n#include "{base}.h"\n\n' + "\n".join(bodies))
+        h_text = (_banner(model, flavour, ghash, counts, "C header")
+                  + f"#ifndef {guard}\n#define {guard}\n\n#ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n"
+                  + f'#define {base.upper()}_MODEL_HASH "{model.hash}"\n\n'
+                  + "\n\n".join(header_parts)
+                  + f"\n\n#ifdef __cplusplus\n}}\n#endif\n\n#endif /* {guard} */\n")
+        files[f"{base}.c"] = c_text.encode()
+        files[f"{base}.h"] = h_text.encode()
+    manifest = {
+        "model": model.name,
+        "model_file": f"models/{model.path.name}",
+        "model_hash": model.hash,
+        "generator_hash": ghash,
+        "generator": f"pneupass {__version__}",
+        "sympy": sp.__version__,
+        "casadi": ca.__version__,
+        "design_process": model.design_process,
+        "flavours": {fl.real: {"c": f"{model.name}{fl.suffix}.c", "h": f"{model.name}{fl.suffix}.h",
+                               "prefix": f"{model.name}{fl.suffix}_"} for fl in FLAVOURS},
+        "files": {name: hashlib.sha256(data).hexdigest() for name, data in sorted(files.items())},
+        "functions": manifest_functions,
+    }
+    files["manifest.json"] = (json.dumps(manifest, indent=2, sort_keys=False) + "\n").encode()
+    return files
+
+
+def is_current(model: Model, outdir: Path) -> bool:
+    """True when ``outdir`` holds files generated from this model content by this generator."""
+    try:
+        manifest = json.loads((outdir / "manifest.json").read_text())
+    except (OSError, ValueError):
+        return False
+    if manifest.get("model_hash") != model.hash or manifest.get("generator_hash") != generator_hash():
+        return False
+    for name, digest in manifest.get("files", {}).items():
+        try:
+            if hashlib.sha256((outdir / name).read_bytes()).hexdigest() != digest:
+                return False
+        except OSError:
+            return False
+    return True
+
+
+def write_atomically(files: dict[str, bytes], outdir: Path) -> None:
+    """Replace ``outdir`` by exactly ``files``; an interrupted run leaves the old folder intact."""
+    outdir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{outdir.name}.", dir=outdir.parent))
+    try:
+        for name, data in files.items():
+            (tmp / name).write_bytes(data)
+        old = outdir.with_name(f".{outdir.name}.old")
+        if old.exists():
+            shutil.rmtree(old)
+        if outdir.exists():
+            os.replace(outdir, old)
+        os.replace(tmp, outdir)
+        if old.exists():
+            shutil.rmtree(old)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)
+
+
+def generate(names: list[str] | None = None, outroot: Path = GENERATED_DIR, force: bool = False,
+             log=sys.stderr) -> list[tuple[str, str, float]]:
+    """Regenerate the named models (all by default) whose hash changed; return (model, action, seconds).
+
+    Every model file is validated before anything is written.
+    """
+    models = [load_model(p) for p in model_paths(names)]
+    done = []
+    for model in models:
+        outdir = Path(outroot) / model.name
+        t0 = time.perf_counter()
+        if not force and is_current(model, outdir):
+            done.append((model.name, "up to date", time.perf_counter() - t0))
+            print(f"pneupass: {model.name}: up to date (model {model.short_hash()})", file=log)
+            continue
+        print(f"pneupass: {model.name}: generating ...", file=log, flush=True)
+        write_atomically(render(model), outdir)
+        dt = time.perf_counter() - t0
+        done.append((model.name, "generated", dt))
+        print(f"pneupass: {model.name}: generated in {dt:.1f} s -> {outdir}", file=log)
+    return done
+
+
+def check(names: list[str] | None = None, outroot: Path = GENERATED_DIR, log=sys.stderr) -> list[str]:
+    """Regenerate in memory; return the committed files that differ (empty if none)."""
+    differ = []
+    for model in [load_model(p) for p in model_paths(names)]:
+        fresh = render(model)
+        committed = Path(outroot) / model.name
+        have = {p.name for p in committed.glob("*")} if committed.exists() else set()
+        for name in sorted(set(fresh) | have):
+            path = committed / name
+            if name not in fresh:
+                differ.append(f"{path} (not produced by the generator)")
+            elif not path.exists():
+                differ.append(f"{path} (missing)")
+            elif path.read_bytes() != fresh[name]:
+                differ.append(f"{path} (differs)")
+        print(f"pneupass: checked {model.name}", file=log)
+    return differ

@@ -1,0 +1,80 @@
+"""What an emitted function is: named, unit-carrying inputs and outputs and how to build it.
+
+A :class:`FunctionSpec` is built either from sympy expressions (``sympy_outputs``; translated to
+CasADi, and kept as the symbolic reference the tests compare the C against) or directly in CasADi
+(``casadi_outputs``; for fixed-iteration solvers and controllers composed from translated parts).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import casadi as ca
+import sympy as sp
+
+from .translate import Translator
+
+
+@dataclass(frozen=True)
+class Port:
+    name: str
+    unit: str
+    doc: str = ""
+    size: int = 1  # a column vector of this many elements
+
+    def as_json(self, offset: int) -> dict:
+        return {"name": self.name, "shape": [self.size, 1], "unit": self.unit, "offset": offset,
+                "doc": self.doc}
+
+
+@dataclass
+class FunctionSpec:
+    name: str
+    doc: str  # one line: what it computes
+    source: str  # "[S 3.26]" or "[R] tests/test_x.py::test_y"
+    inputs: list[Port]
+    outputs: list[Port]
+    # sympy route: output name -> expression (scalar or Matrix) over `symbols` (input name -> Symbol/Matrix)
+    sympy_outputs: Mapping[str, sp.Basic] | None = None
+    symbols: Mapping[str, sp.Basic] | None = None
+    # CasADi route: input name -> SX column -> output name -> SX column
+    casadi_outputs: Callable[[dict[str, ca.SX]], dict[str, ca.SX]] | None = None
+    _function: ca.Function | None = field(default=None, repr=False)
+
+    def casadi_function(self) -> ca.Function:
+        """The dense SX function, with common subexpressions eliminated (cached)."""
+        if self._function is not None:
+            return self._function
+        sx_in = {p.name: ca.SX.sym(p.name, p.size) for p in self.inputs}
+        if self.sympy_outputs is not None:
+            mapping = {}
+            for p in self.inputs:
+                sym = self.symbols[p.name]
+                elems = list(sym) if isinstance(sym, sp.MatrixBase) else [sym]
+                for k, s in enumerate(elems):
+                    mapping[s] = sx_in[p.name][k]
+            tr = Translator(mapping)
+            outs = {}
+            for p in self.outputs:
+                e = self.sympy_outputs[p.name]
+                elems = list(e) if isinstance(e, sp.MatrixBase) else [e]
+                if len(elems) != p.size:
+                    raise ValueError(f"{self.name}.{p.name}: {len(elems)} elements, port says {p.size}")
+                outs[p.name] = ca.vertcat(*[tr(x) for x in elems])
+        else:
+            outs = self.casadi_outputs(sx_in)
+        missing = [p.name for p in self.outputs if p.name not in outs]
+        if missing:
+            raise ValueError(f"{self.name}: outputs {missing} not built")
+        values = ca.cse([ca.densify(ca.SX(outs[p.name])) for p in self.outputs])
+        for p, v in zip(self.outputs, values):
+            if v.numel() != p.size:
+                raise ValueError(f"{self.name}.{p.name}: {v.numel()} elements, port says {p.size}")
+        self._function = ca.Function(self.name, [sx_in[p.name] for p in self.inputs], values,
+                                     [p.name for p in self.inputs], [p.name for p in self.outputs])
+        return self._function
+
+
+def scalar_symbols(names: str, **assumptions) -> dict[str, sp.Symbol]:
+    """``{'P': Symbol('P'), ...}`` for a space-separated list of names."""
+    return {n: sp.Symbol(n, real=True, **assumptions) for n in names.split()}

@@ -1,0 +1,125 @@
+"""Valve mass flow [THEORY §2; seed Eqs. 3.26-3.28, 3.83-3.84].
+
+Orifice of effective area ``u`` (m^2, discharge included) from ``(Pu, Tu)`` to ``Pd``::
+
+    mdot = u Psi(Pu, Pd, Tu),   r = Pd/Pu
+    Psi  = C1 Pu / sqrt(R Tu)                                         r <= Pcr (choked)
+    Psi  = C2 Pu / sqrt(R Tu) r^(1/gamma) sqrt(1 - r^((gamma-1)/gamma))   Pcr < r <= r_lam
+    Psi  = Psi(r_lam) (1 - r)/(1 - r_lam)                             r > r_lam (laminar, [R])
+
+The laminar segment [R] is matched in value at ``r_lam``; it makes ``dPsi/dPd`` finite at
+``Pd = Pu``, where the isentropic law has an infinite slope. Flow reverses for ``Pd > Pu``:
+``Psi(Pu, Pd) = -Psi(Pd, Pu)``, with ``Tu`` the temperature of the gas that flows. Both sides give
+the same slope ``-Psi(r_lam)/((1 - r_lam) sqrt(R Tu))`` at ``Pd = Pu``, so Psi is C^1 there
+(tests/test_valve.py). The subsonic branch is written with one ``log`` and ``exp``/``expm1``
+instead of two ``pow`` calls, which is exact, cancellation-free as ``r -> 1``, and cheaper in float.
+Every Piecewise branch takes a clamped ratio, so no branch can produce NaN/Inf when not taken.
+"""
+from __future__ import annotations
+
+import sympy as sp
+from sympy.codegen.cfunctions import expm1
+
+from .gas import Gas
+
+
+def critical_ratio(gamma: sp.Expr) -> sp.Expr:
+    """``Pcr = (2/(gamma+1))^(gamma/(gamma-1))`` [S 3.27]."""
+    return (2 / (gamma + 1)) ** (gamma / (gamma - 1))
+
+
+def choked_coefficient(gamma: sp.Expr) -> sp.Expr:
+    """``C1 = sqrt(gamma (2/(gamma+1))^((gamma+1)/(gamma-1)))`` [S 3.27]."""
+    return sp.sqrt(gamma * (2 / (gamma + 1)) ** ((gamma + 1) / (gamma - 1)))
+
+
+def subsonic_coefficient(gamma: sp.Expr) -> sp.Expr:
+    """``C2 = sqrt(2 gamma/(gamma-1))`` [S 3.27]."""
+    return sp.sqrt(2 * gamma / (gamma - 1))
+
+
+def isentropic_shape(r: sp.Expr, gamma: sp.Expr) -> sp.Expr:
+    """``C2 r^(1/gamma) sqrt(1 - r^((gamma-1)/gamma))`` for ``0 < r <= 1``, as exp/expm1 of ``log r``."""
+    lr = sp.log(r)
+    return subsonic_coefficient(gamma) * sp.exp(lr / gamma) * sp.sqrt(-expm1(lr * (gamma - 1) / gamma))
+
+
+def flow_shape(r: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr) -> sp.Expr:
+    """Dimensionless ``Psi sqrt(R Tu)/Pu`` for a pressure ratio ``r = Pd/Pu`` in ``[0, 1]`` [S 3.27; laminar R]."""
+    pcr = critical_ratio(gamma)
+    subsonic = isentropic_shape(sp.Min(sp.Max(r, pcr), r_lam), gamma)  # clamped: finite off its branch
+    laminar = isentropic_shape(r_lam, gamma) * (1 - r) / (1 - r_lam)
+    return sp.Piecewise(
+        (choked_coefficient(gamma), r <= pcr),
+        (subsonic, r <= r_lam),
+        (laminar, True),
+    )
+
+
+def mass_flux(Pu: sp.Expr, Pd: sp.Expr, Tu: sp.Expr, gas: Gas, r_lam: sp.Expr) -> sp.Expr:
+    """Signed ``Psi(Pu, Pd, Tu)`` in kg/(m^2 s): positive from ``Pu`` to ``Pd``, reversed for ``Pd > Pu``."""
+    high = sp.Max(Pu, Pd)
+    low = sp.Min(Pu, Pd)
+    direction = sp.Piecewise((1, Pu >= Pd), (-1, True))
+    return direction * high / sp.sqrt(gas.R * Tu) * flow_shape(low / high, gas.gamma, r_lam)
+
+
+def orifice_flow(Pu, Pd, Tu, u, gas: Gas, r_lam) -> sp.Expr:
+    """``mdot = u Psi(Pu, Pd, Tu)`` [S 3.26]."""
+    return u * mass_flux(Pu, Pd, Tu, gas, r_lam)
+
+
+def five_three_flows(P1, P2, T1, T2, u, Ps, gas: Gas, r_lam) -> tuple[sp.Expr, sp.Expr]:
+    """Chamber inflows of one 5/3 valve with signed opening ``u`` [S 3.83-3.84].
+
+    ``u >= 0``: supply -> 1 and 2 -> ambient; ``u < 0``: 1 -> ambient and supply -> 2. The flow is
+    linear in the opening, so ``mdot1 = u Psi(path 1)`` and ``mdot2 = -u Psi(path 2)`` with the
+    path's end pressures selected by the sign of ``u``: one flow function per chamber. Upstream
+    temperatures are the chamber temperatures, also for supply flow, as in the dissertation's
+    design model [S p. 31].
+    """
+    Po = gas.Po
+    opening = u >= 0
+
+    def pick(if_open, if_closed):
+        return sp.Piecewise((if_open, opening), (if_closed, True))
+
+    mdot1 = u * mass_flux(pick(Ps, P1), pick(P1, Po), T1, gas, r_lam)
+    mdot2 = -u * mass_flux(pick(P2, Ps), pick(Po, P2), T2, gas, r_lam)
+    return mdot1, mdot2
+
+
+def functions(model) -> list:
+    """The valve functions every model emits."""
+    from .gas import exact
+    from .spec import FunctionSpec, Port, scalar_symbols
+
+    gas = Gas.from_model(model)
+    r_lam = exact(model["valve"]["laminar_ratio"])
+    Ps = exact(model["supply"]["Ps"])
+    s = scalar_symbols("Pu Pd Tu u P1 P2 T1 T2")
+    single = FunctionSpec(
+        name="valve_flow",
+        doc="mass flow through one orifice, reversing for Pd > Pu, laminar near Pd = Pu",
+        source="[S 3.26-3.28]; laminar region [R] tests/test_valve.py",
+        inputs=[Port("Pu", "Pa", "upstream pressure"), Port("Pd", "Pa", "downstream pressure"),
+                Port("Tu", "K", "temperature of the gas that flows"),
+                Port("u", "m^2", "effective orifice area")],
+        outputs=[Port("mdot", "kg/s", "mass flow from Pu to Pd")],
+        symbols=s,
+        sympy_outputs={"mdot": orifice_flow(s["Pu"], s["Pd"], s["Tu"], s["u"], gas, r_lam)},
+    )
+    mdot1, mdot2 = five_three_flows(s["P1"], s["P2"], s["T1"], s["T2"], s["u"], Ps, gas, r_lam)
+    pair = FunctionSpec(
+        name="valve_flows",
+        doc="chamber inflows of the 5/3 valve with the model's supply and ambient",
+        source="[S 3.83-3.84]",
+        inputs=[Port("P1", "Pa", "chamber 1 pressure"), Port("P2", "Pa", "chamber 2 pressure"),
+                Port("T1", "K", "chamber 1 temperature"), Port("T2", "K", "chamber 2 temperature"),
+                Port("u", "m^2", "signed opening: > 0 supply -> 1 and 2 -> ambient")],
+        outputs=[Port("mdot1", "kg/s", "inflow into chamber 1"),
+                 Port("mdot2", "kg/s", "inflow into chamber 2")],
+        symbols=s,
+        sympy_outputs={"mdot1": mdot1, "mdot2": mdot2},
+    )
+    return [single, pair]

@@ -1,0 +1,163 @@
+"""The ``pneupass`` command.
+
+    pneupass generate [MODEL ...] [--force]     regenerate models whose hash changed
+    pneupass check-generated [MODEL ...]        fail, naming files, if generated/ is stale
+    pneupass list [MODEL]                       models and their functions with signatures
+    pneupass eval MODEL FUNCTION name=value ... evaluate the generated C; one JSON object on stdout
+
+Usage errors exit with code 2 and a one-line message that lists the valid names.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+EXIT_USAGE = 2
+
+
+def _fail(message: str, code: int = EXIT_USAGE) -> int:
+    print(f"pneupass: error: {message}", file=sys.stderr)
+    return code
+
+
+def _cmd_generate(args) -> int:
+    from derive.generate import generate
+    from derive.modelfile import ModelError
+
+    try:
+        generate(args.models or None, force=args.force)
+    except ModelError as exc:
+        return _fail(str(exc))
+    return 0
+
+
+def _cmd_check_generated(args) -> int:
+    from derive.generate import check
+    from derive.modelfile import ModelError
+
+    try:
+        differ = check(args.models or None)
+    except ModelError as exc:
+        return _fail(str(exc))
+    if differ:
+        print("pneupass: generated/ does not match a fresh regeneration (run `make generate`):", file=sys.stderr)
+        for line in differ:
+            print(f"  {line}", file=sys.stderr)
+        return 1
+    print("pneupass: generated/ is up to date and byte-identical", file=sys.stderr)
+    return 0
+
+
+def _available_models() -> list[str]:
+    from .paths import GENERATED_DIR
+
+    return sorted(p.name for p in GENERATED_DIR.glob("*") if (p / "manifest.json").exists())
+
+
+def _cmd_list(args) -> int:
+    from .library import UsageError, load
+
+    names = [args.model] if args.model else _available_models()
+    try:
+        for name in names:
+            m = load(name)
+            print(f"{name}  (model {m.manifest['model_hash'][:16]}, {m.manifest['design_process']} design)")
+            for f in m.functions.values():
+                print(f"  {f.signature():60s} {f.doc}")
+    except UsageError as exc:
+        return _fail(str(exc))
+    return 0
+
+
+def _parse_value(text: str):
+    try:
+        if text.startswith("["):
+            return [float(v) for v in json.loads(text)]
+        return float(text)
+    except (ValueError, TypeError):
+        raise ValueError(f"'{text}' is not a number or a JSON list of numbers") from None
+
+
+def _jsonable(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    return [_jsonable(float(v)) for v in value]
+
+
+def _cmd_eval(args) -> int:
+    from .library import UsageError, load
+
+    try:
+        model = load(args.model)
+        fn = model[args.function]
+        values = {}
+        for item in args.assignments:
+            if "=" not in item:
+                raise UsageError(f"argument '{item}' is not name=value; arguments are: {', '.join(fn.input_names)}")
+            key, _, text = item.partition("=")
+            try:
+                values[key] = _parse_value(text)
+            except ValueError as exc:
+                raise UsageError(f"{args.function}: argument '{key}': {exc}") from None
+        out = fn(**values)
+    except UsageError as exc:
+        return _fail(str(exc))
+    print(json.dumps({k: _jsonable(v) for k, v in out.items()}))
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    """A short table of evaluations of the generated C (replaced by the amplifier demo later)."""
+    from .library import load
+
+    rows = [
+        ("valve_flow", dict(Pu=6e5, Pd=1e5, Tu=293.15, u=1e-6), "choked, 1 mm^2"),
+        ("valve_flow", dict(Pu=6e5, Pd=4e5, Tu=293.15, u=1e-6), "subsonic"),
+        ("valve_flow", dict(Pu=3e5, Pd=3.001e5, Tu=293.15, u=1e-6), "slight reverse (laminar)"),
+        ("valve_flows", dict(P1=3e5, P2=3e5, T1=293.15, T2=293.15, u=2e-6), "5/3 valve, u > 0"),
+        ("actuator_force", dict(x=0.05, P1=4e5, P2=2e5), "mid stroke"),
+        ("chamber_pressure_rate", dict(P=3e5, V=5e-5, mdot=1e-3, Vdot=0.0), "filling"),
+    ]
+    for name in _available_models():
+        m = load(name)
+        print(f"{name} ({m.manifest['design_process']} design, model {m.manifest['model_hash'][:16]})")
+        for fname, values, what in rows:
+            out = m[fname](**values)
+            args_text = ", ".join(f"{k}={v:g}" for k, v in values.items())
+            out_text = ", ".join(f"{k}={v:.6g}" for k, v in out.items())
+            print(f"  {fname:22s} {args_text:48s} -> {out_text:32s} {what}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="pneupass", description="Passive pneumatic controllers: derive, generate C, run.")
+    sub = p.add_subparsers(dest="command", required=True)
+    g = sub.add_parser("generate", help="regenerate the C of models whose hash changed")
+    g.add_argument("models", nargs="*", help="model names or paths (default: every models/*.toml)")
+    g.add_argument("--force", action="store_true", help="regenerate even when up to date")
+    g.set_defaults(run=_cmd_generate)
+    c = sub.add_parser("check-generated", help="fail if generated/ differs from a fresh regeneration")
+    c.add_argument("models", nargs="*")
+    c.set_defaults(run=_cmd_check_generated)
+    ls = sub.add_parser("list", help="list models and their functions")
+    ls.add_argument("model", nargs="?")
+    ls.set_defaults(run=_cmd_list)
+    e = sub.add_parser("eval", help="evaluate one generated C function; prints one JSON object")
+    e.add_argument("model")
+    e.add_argument("function")
+    e.add_argument("assignments", nargs="*", metavar="name=value")
+    e.set_defaults(run=_cmd_eval)
+    d = sub.add_parser("demo", help="evaluate a few functions of every generated model")
+    d.set_defaults(run=_cmd_demo)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return args.run(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
