@@ -100,14 +100,13 @@ def render(model: Model) -> dict[str, bytes]:
                      f"#define {macro}_N_IN {n_in}",
                      f"#define {macro}_N_OUT {n_out}",
                      f"#define {macro}_N_WORK {emitted.n_work}  /* scalar temporaries on the stack */"]
-            off = 0
-            for p in spec.inputs:
-                lines.append(f"#define {macro}_IN_{p.name.upper()} {off}")
-                off += p.size
-            off = 0
-            for p in spec.outputs:
-                lines.append(f"#define {macro}_OUT_{p.name.upper()} {off}")
-                off += p.size
+            for kind, ports in (("IN", spec.inputs), ("OUT", spec.outputs)):
+                off = 0
+                for p in ports:
+                    lines.append(f"#define {macro}_{kind}_{p.name.upper()} {off}")
+                    for k, element in enumerate(p.elements):
+                        lines.append(f"#define {macro}_{kind}_{p.name.upper()}_{element.upper()} {off + k}")
+                    off += p.size
             lines.append(f"int {c_name}(const {flavour.real} *in, {flavour.real} *out);")
             header_parts.append("\n".join(lines))
             if flavour is FLAVOURS[0]:

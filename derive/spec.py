@@ -21,10 +21,18 @@ class Port:
     unit: str
     doc: str = ""
     size: int = 1  # a column vector of this many elements
+    elements: tuple[str, ...] = ()  # names of a vector's elements (sets size when given)
+
+    def __post_init__(self):
+        if self.elements:
+            object.__setattr__(self, "size", len(self.elements))
 
     def as_json(self, offset: int) -> dict:
-        return {"name": self.name, "shape": [self.size, 1], "unit": self.unit, "offset": offset,
-                "doc": self.doc}
+        out = {"name": self.name, "shape": [self.size, 1], "unit": self.unit, "offset": offset,
+               "doc": self.doc}
+        if self.elements:
+            out["elements"] = list(self.elements)
+        return out
 
 
 @dataclass
