@@ -33,6 +33,11 @@ class PortInfo:
     size: int
     offset: int
     unit: str
+    elements: tuple[str, ...] = ()
+
+
+def _port(p: dict) -> PortInfo:
+    return PortInfo(p["name"], p["shape"][0], p["offset"], p["unit"], tuple(p.get("elements", ())))
 
 
 class BoundCall:
@@ -67,8 +72,8 @@ class CFunction:
         self.info = info
         self.flavour = flavour
         self.dtype = _FLAVOURS[flavour][0]
-        self.input_ports = [PortInfo(p["name"], p["shape"][0], p["offset"], p["unit"]) for p in info["inputs"]]
-        self.output_ports = [PortInfo(p["name"], p["shape"][0], p["offset"], p["unit"]) for p in info["outputs"]]
+        self.input_ports = [_port(p) for p in info["inputs"]]
+        self.output_ports = [_port(p) for p in info["outputs"]]
         self.n_in = info["n_in"]
         self.n_out = info["n_out"]
         cfunc = getattr(lib, prefix + self.name)
