@@ -22,6 +22,7 @@ class Port:
     doc: str = ""
     size: int = 1  # a column vector of this many elements
     elements: tuple[str, ...] = ()  # names of a vector's elements (sets size when given)
+    defaults: tuple[float, ...] = ()  # default values (runtime parameter vectors), one per element
 
     def __post_init__(self):
         if self.elements:
@@ -32,6 +33,10 @@ class Port:
                "doc": self.doc}
         if self.elements:
             out["elements"] = list(self.elements)
+        if self.defaults:
+            if len(self.defaults) != self.size:
+                raise ValueError(f"port {self.name}: {len(self.defaults)} defaults for {self.size} elements")
+            out["defaults"] = [float(v) for v in self.defaults]
         return out
 
 

@@ -34,10 +34,12 @@ class PortInfo:
     offset: int
     unit: str
     elements: tuple[str, ...] = ()
+    defaults: tuple[float, ...] = ()
 
 
 def _port(p: dict) -> PortInfo:
-    return PortInfo(p["name"], p["shape"][0], p["offset"], p["unit"], tuple(p.get("elements", ())))
+    return PortInfo(p["name"], p["shape"][0], p["offset"], p["unit"], tuple(p.get("elements", ())),
+                    tuple(p.get("defaults", ())))
 
 
 class BoundCall:
