@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     3f1047fa48513a4c155343702a32ebe72350045052360dc0ac594bae32928daf
- * generator hash: 4e8e2648c74841d9f442554450e0077e3c2f20cf9b63cc5dabf32a8f52ff38a2
+ * generator hash: 093dd5fa93ac30587fc81d3616b0c44a454b78a6d6df10a4db8af4b6574a3433
  * Arithmetic operations per function:
  *   valve_flow                       37
  *   valve_flows                     124

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     7123bd974fdadc2fc7fc44abc9899dd7d0e0be1beb0d5824ad87ce9c44d87cf0
- * generator hash: 4e8e2648c74841d9f442554450e0077e3c2f20cf9b63cc5dabf32a8f52ff38a2
+ * generator hash: 093dd5fa93ac30587fc81d3616b0c44a454b78a6d6df10a4db8af4b6574a3433
  * Arithmetic operations per function:
  *   valve_flow                       37
  *   valve_flows                     124
