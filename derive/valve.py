@@ -13,12 +13,13 @@ The laminar segment [R] is matched in value at ``r_lam``; it makes ``dPsi/dPd`` 
 the same slope ``-Psi(r_lam)/((1 - r_lam) sqrt(R Tu))`` at ``Pd = Pu``, so Psi is C^1 there
 (tests/test_valve.py). The subsonic branch is written with one ``log`` and ``exp``/``expm1``
 instead of two ``pow`` calls, which is exact, cancellation-free as ``r -> 1``, and cheaper in float.
-Every Piecewise branch takes a clamped ratio, so no branch can produce NaN/Inf when not taken.
+The law is written in the relative drop ``d = (Pu - Pd)/Pu`` (exact for near-equal pressures) and
+every Piecewise branch takes a clamped drop, so no branch can produce NaN/Inf when not taken.
 """
 from __future__ import annotations
 
 import sympy as sp
-from sympy.codegen.cfunctions import expm1
+from sympy.codegen.cfunctions import expm1, log1p
 
 from .gas import Gas
 
@@ -39,19 +40,30 @@ def subsonic_coefficient(gamma: sp.Expr) -> sp.Expr:
 
 
 def isentropic_shape(r: sp.Expr, gamma: sp.Expr) -> sp.Expr:
-    """``C2 r^(1/gamma) sqrt(1 - r^((gamma-1)/gamma))`` for ``0 < r <= 1``, as exp/expm1 of ``log r``."""
-    lr = sp.log(r)
+    """``C2 r^(1/gamma) sqrt(1 - r^((gamma-1)/gamma))`` for ``0 < r <= 1`` [S 3.27]."""
+    return isentropic_shape_of_log(sp.log(r), gamma)
+
+
+def isentropic_shape_of_log(lr: sp.Expr, gamma: sp.Expr) -> sp.Expr:
+    """The subsonic shape from ``lr = log r``: one exp and one expm1 instead of two pow calls."""
     return subsonic_coefficient(gamma) * sp.exp(lr / gamma) * sp.sqrt(-expm1(lr * (gamma - 1) / gamma))
 
 
-def flow_shape(r: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr) -> sp.Expr:
-    """Dimensionless ``Psi sqrt(R Tu)/Pu`` for a pressure ratio ``r = Pd/Pu`` in ``[0, 1]`` [S 3.27; laminar R]."""
+def flow_shape(d: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr) -> sp.Expr:
+    """Dimensionless ``Psi sqrt(R Tu)/Pu`` as a function of the relative drop ``d = 1 - r = (Pu - Pd)/Pu``.
+
+    [S 3.27; laminar R]. Written in ``d`` rather than ``r`` so that a near-equal pair of pressures
+    keeps its relative accuracy (``Pu - Pd`` is exact in floating point, ``1 - Pd/Pu`` is not),
+    and ``log r = log1p(-d)``. Branches: choked for ``d >= 1 - Pcr``, subsonic for
+    ``d >= 1 - r_lam``, laminar (linear in ``d``) below.
+    """
     pcr = critical_ratio(gamma)
-    subsonic = isentropic_shape(sp.Min(sp.Max(r, pcr), r_lam), gamma)  # clamped: finite off its branch
-    laminar = isentropic_shape(r_lam, gamma) * (1 - r) / (1 - r_lam)
+    d_sub = sp.Min(sp.Max(d, 1 - r_lam), 1 - pcr)  # clamped: the branch is finite off its range
+    subsonic = isentropic_shape_of_log(log1p(-d_sub), gamma)
+    laminar = isentropic_shape(r_lam, gamma) * d / (1 - r_lam)
     return sp.Piecewise(
-        (choked_coefficient(gamma), r <= pcr),
-        (subsonic, r <= r_lam),
+        (choked_coefficient(gamma), d >= 1 - pcr),
+        (subsonic, d >= 1 - r_lam),
         (laminar, True),
     )
 
@@ -61,7 +73,7 @@ def mass_flux(Pu: sp.Expr, Pd: sp.Expr, Tu: sp.Expr, gas: Gas, r_lam: sp.Expr) -
     high = sp.Max(Pu, Pd)
     low = sp.Min(Pu, Pd)
     direction = sp.Piecewise((1, Pu >= Pd), (-1, True))
-    return direction * high / sp.sqrt(gas.R * Tu) * flow_shape(low / high, gas.gamma, r_lam)
+    return direction * high / sp.sqrt(gas.R * Tu) * flow_shape((high - low) / high, gas.gamma, r_lam)
 
 
 def orifice_flow(Pu, Pd, Tu, u, gas: Gas, r_lam) -> sp.Expr:

@@ -3,10 +3,10 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     3f1047fa48513a4c155343702a32ebe72350045052360dc0ac594bae32928daf
- * generator hash: 093dd5fa93ac30587fc81d3616b0c44a454b78a6d6df10a4db8af4b6574a3433
+ * generator hash: 03c8afee217ac98c45166c7a538cf9a850ccb80a7715dd0faa25b9fe6a33be4a
  * Arithmetic operations per function:
- *   valve_flow                       37
- *   valve_flows                     124
+ *   valve_flow                       39
+ *   valve_flows                     132
  *   actuator_force                    4
  *   chamber_pressure_rate             9
  */
@@ -17,10 +17,10 @@
 /* hpa_adb_valve_flow: mass flow through one orifice, reversing for Pd > Pu, laminar near Pd = Pu. [S 3.26-3.28]; laminar region [R] tests/test_valve.py
  *   in:  Pu (Pa), Pd (Pa), Tu (K), u (m^2)
  *   out: mdot (kg/s)
- *   operations: 37 (add 5, mul 9, div 2, sqrt 2, transcendental 3, compare 10, select 6) */
+ *   operations: 39 (add 6, mul 9, div 3, sqrt 2, transcendental 3, compare 10, select 6) */
 int hpa_adb_valve_flow(const double *in, double *out)
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9;
+  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10;
   (void)in;
   w0 = 0.05902299245835385;
   w1 = in[3];
@@ -31,44 +31,46 @@ int hpa_adb_valve_flow(const double *in, double *out)
   w0 = w0 * w3;
   w4 = (w1 <= w2);
   w5 = 1.0;
-  w6 = (w4 ? w5 : 0.0);
+  w5 = (w4 ? w5 : 0.0);
   w4 = (!w4);
-  w7 = -1.0;
-  w4 = (w4 ? w7 : 0.0);
-  w6 = w6 + w4;
-  w0 = w0 * w6;
+  w6 = -1.0;
+  w4 = (w4 ? w6 : 0.0);
+  w5 = w5 + w4;
+  w0 = w0 * w5;
+  w5 = 0.4717182122828259;
   w1 = fmin(w1, w2);
-  w1 = w1 / w3;
-  w3 = 0.5282817877171742;
-  w2 = (w1 <= w3);
+  w1 = w3 - w1;
+  w2 = w1 / w3;
+  w4 = (w5 <= w2);
   w6 = 0.6847314563772704;
-  w6 = (w2 ? w6 : 0.0);
-  w2 = (!w2);
-  w4 = 0.995;
-  w7 = (w1 <= w4);
-  w8 = 2.6457513110645907;
-  w9 = 0.2857142857142857;
-  w3 = fmax(w3, w1);
-  w4 = fmin(w4, w3);
-  w4 = log(w4);
-  w9 = w9 * w4;
-  w9 = expm1(w9);
-  w9 = -w9;
-  w9 = sqrt(w9);
-  w8 = w8 * w9;
-  w9 = 0.7142857142857143;
-  w9 = w9 * w4;
-  w9 = exp(w9);
-  w8 = w8 * w9;
-  w8 = (w7 ? w8 : 0.0);
-  w7 = (!w7);
-  w9 = 19.946356649494344;
-  w5 = w5 - w1;
-  w9 = w9 * w5;
-  w7 = (w7 ? w9 : 0.0);
-  w8 = w8 + w7;
-  w2 = (w2 ? w8 : 0.0);
-  w6 = w6 + w2;
+  w6 = (w4 ? w6 : 0.0);
+  w4 = (!w4);
+  w7 = 0.005;
+  w8 = (w7 <= w2);
+  w9 = 2.6457513110645907;
+  w10 = 0.2857142857142857;
+  w7 = fmax(w7, w2);
+  w5 = fmin(w5, w7);
+  w5 = -w5;
+  w5 = log1p(w5);
+  w10 = w10 * w5;
+  w10 = expm1(w10);
+  w10 = -w10;
+  w10 = sqrt(w10);
+  w9 = w9 * w10;
+  w10 = 0.7142857142857143;
+  w10 = w10 * w5;
+  w10 = exp(w10);
+  w9 = w9 * w10;
+  w9 = (w8 ? w9 : 0.0);
+  w8 = (!w8);
+  w10 = 19.946356649494344;
+  w10 = w10 * w1;
+  w10 = w10 / w3;
+  w8 = (w8 ? w10 : 0.0);
+  w9 = w9 + w8;
+  w4 = (w4 ? w9 : 0.0);
+  w6 = w6 + w4;
   w0 = w0 * w6;
   w6 = in[2];
   w6 = sqrt(w6);
@@ -80,11 +82,11 @@ int hpa_adb_valve_flow(const double *in, double *out)
 /* hpa_adb_valve_flows: chamber inflows of the 5/3 valve with the model's supply and ambient. [S 3.83-3.84]
  *   in:  P1 (Pa), P2 (Pa), T1 (K), T2 (K), u (m^2)
  *   out: mdot1 (kg/s), mdot2 (kg/s)
- *   operations: 124 (add 20, mul 18, div 8, sqrt 4, transcendental 6, compare 36, select 32) */
+ *   operations: 132 (add 26, mul 18, div 10, sqrt 4, transcendental 6, compare 36, select 32) */
 int hpa_adb_valve_flows(const double *in, double *out)
 {
   double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19;
+  double w12, w13, w14, w15, w16, w17, w18, w19, w20;
   (void)in;
   w0 = 0.05902299245835385;
   w1 = in[4];
@@ -115,52 +117,56 @@ int hpa_adb_valve_flows(const double *in, double *out)
   w10 = (w10 ? w13 : 0.0);
   w12 = w12 + w10;
   w0 = w0 * w12;
-  w12 = fmin(w3, w6);
+  w12 = 0.4717182122828259;
   w10 = fmax(w3, w6);
-  w12 = w12 / w10;
-  w10 = 0.5282817877171742;
-  w14 = (w12 <= w10);
+  w14 = fmin(w3, w6);
+  w14 = w10 - w14;
+  w14 = w14 / w10;
+  w10 = (w12 <= w14);
+  w10 = (w2 ? w10 : 0.0);
+  w15 = fmax(w8, w6);
+  w6 = fmin(w8, w6);
+  w6 = w15 - w6;
+  w6 = w6 / w15;
+  w15 = (w12 <= w6);
+  w15 = (w5 ? w15 : 0.0);
+  w10 = w10 + w15;
+  w15 = 0.6847314563772704;
+  w16 = (w10 ? w15 : 0.0);
+  w10 = (!w10);
+  w17 = 0.005;
+  w14 = (w17 <= w14);
   w14 = (w2 ? w14 : 0.0);
-  w15 = fmin(w8, w6);
-  w6 = fmax(w8, w6);
-  w15 = w15 / w6;
-  w6 = (w15 <= w10);
+  w6 = (w17 <= w6);
   w6 = (w5 ? w6 : 0.0);
   w14 = w14 + w6;
-  w6 = 0.6847314563772704;
-  w16 = (w14 ? w6 : 0.0);
-  w14 = (!w14);
-  w17 = 0.995;
-  w12 = (w12 <= w17);
-  w12 = (w2 ? w12 : 0.0);
-  w15 = (w15 <= w17);
-  w15 = (w5 ? w15 : 0.0);
-  w12 = w12 + w15;
-  w15 = 2.6457513110645907;
+  w6 = 2.6457513110645907;
   w18 = 0.2857142857142857;
   w4 = fmin(w4, w7);
-  w4 = w4 / w9;
-  w9 = fmax(w10, w4);
-  w9 = fmin(w17, w9);
-  w9 = log(w9);
-  w7 = w18 * w9;
-  w7 = expm1(w7);
+  w4 = w9 - w4;
+  w7 = w4 / w9;
+  w7 = fmax(w17, w7);
+  w7 = fmin(w12, w7);
   w7 = -w7;
-  w7 = sqrt(w7);
-  w7 = w15 * w7;
-  w19 = 0.7142857142857143;
-  w9 = w19 * w9;
-  w9 = exp(w9);
-  w7 = w7 * w9;
-  w7 = (w12 ? w7 : 0.0);
-  w12 = (!w12);
-  w9 = 19.946356649494344;
-  w4 = w11 - w4;
-  w4 = w9 * w4;
-  w12 = (w12 ? w4 : 0.0);
-  w7 = w7 + w12;
-  w14 = (w14 ? w7 : 0.0);
-  w16 = w16 + w14;
+  w7 = log1p(w7);
+  w19 = w18 * w7;
+  w19 = expm1(w19);
+  w19 = -w19;
+  w19 = sqrt(w19);
+  w19 = w6 * w19;
+  w20 = 0.7142857142857143;
+  w7 = w20 * w7;
+  w7 = exp(w7);
+  w19 = w19 * w7;
+  w19 = (w14 ? w19 : 0.0);
+  w14 = (!w14);
+  w7 = 19.946356649494344;
+  w4 = w7 * w4;
+  w4 = w4 / w9;
+  w14 = (w14 ? w4 : 0.0);
+  w19 = w19 + w14;
+  w10 = (w10 ? w19 : 0.0);
+  w16 = w16 + w10;
   w0 = w0 * w16;
   w16 = in[2];
   w16 = sqrt(w16);
@@ -170,66 +176,70 @@ int hpa_adb_valve_flows(const double *in, double *out)
   w0 = w0 * w1;
   w1 = (w2 ? w8 : 0.0);
   w16 = in[1];
-  w14 = (w5 ? w16 : 0.0);
-  w1 = w1 + w14;
-  w14 = (w2 ? w16 : 0.0);
-  w7 = (w5 ? w3 : 0.0);
-  w14 = w14 + w7;
-  w7 = fmax(w1, w14);
-  w0 = w0 * w7;
-  w12 = (w8 <= w16);
-  w12 = (w2 ? w12 : 0.0);
+  w10 = (w5 ? w16 : 0.0);
+  w1 = w1 + w10;
+  w10 = (w2 ? w16 : 0.0);
+  w19 = (w5 ? w3 : 0.0);
+  w10 = w10 + w19;
+  w19 = fmax(w1, w10);
+  w0 = w0 * w19;
+  w14 = (w8 <= w16);
+  w14 = (w2 ? w14 : 0.0);
   w4 = (w16 <= w3);
   w4 = (w5 ? w4 : 0.0);
-  w12 = w12 + w4;
-  w4 = (w12 ? w11 : 0.0);
-  w12 = (!w12);
-  w12 = (w12 ? w13 : 0.0);
-  w4 = w4 + w12;
-  w0 = w0 * w4;
-  w4 = fmin(w8, w16);
-  w8 = fmax(w8, w16);
-  w4 = w4 / w8;
-  w8 = (w4 <= w10);
-  w8 = (w2 ? w8 : 0.0);
-  w12 = fmin(w3, w16);
-  w3 = fmax(w3, w16);
-  w12 = w12 / w3;
-  w3 = (w12 <= w10);
-  w3 = (w5 ? w3 : 0.0);
-  w8 = w8 + w3;
-  w6 = (w8 ? w6 : 0.0);
-  w8 = (!w8);
-  w4 = (w4 <= w17);
-  w2 = (w2 ? w4 : 0.0);
-  w12 = (w12 <= w17);
-  w5 = (w5 ? w12 : 0.0);
+  w14 = w14 + w4;
+  w11 = (w14 ? w11 : 0.0);
+  w14 = (!w14);
+  w14 = (w14 ? w13 : 0.0);
+  w11 = w11 + w14;
+  w0 = w0 * w11;
+  w11 = fmax(w8, w16);
+  w8 = fmin(w8, w16);
+  w8 = w11 - w8;
+  w8 = w8 / w11;
+  w11 = (w12 <= w8);
+  w11 = (w2 ? w11 : 0.0);
+  w14 = fmax(w3, w16);
+  w3 = fmin(w3, w16);
+  w3 = w14 - w3;
+  w3 = w3 / w14;
+  w14 = (w12 <= w3);
+  w14 = (w5 ? w14 : 0.0);
+  w11 = w11 + w14;
+  w15 = (w11 ? w15 : 0.0);
+  w11 = (!w11);
+  w8 = (w17 <= w8);
+  w2 = (w2 ? w8 : 0.0);
+  w3 = (w17 <= w3);
+  w5 = (w5 ? w3 : 0.0);
   w2 = w2 + w5;
-  w1 = fmin(w1, w14);
-  w1 = w1 / w7;
-  w10 = fmax(w10, w1);
-  w17 = fmin(w17, w10);
-  w17 = log(w17);
-  w18 = w18 * w17;
+  w1 = fmin(w1, w10);
+  w1 = w19 - w1;
+  w10 = w1 / w19;
+  w17 = fmax(w17, w10);
+  w12 = fmin(w12, w17);
+  w12 = -w12;
+  w12 = log1p(w12);
+  w18 = w18 * w12;
   w18 = expm1(w18);
   w18 = -w18;
   w18 = sqrt(w18);
-  w15 = w15 * w18;
-  w19 = w19 * w17;
-  w19 = exp(w19);
-  w15 = w15 * w19;
-  w15 = (w2 ? w15 : 0.0);
+  w6 = w6 * w18;
+  w20 = w20 * w12;
+  w20 = exp(w20);
+  w6 = w6 * w20;
+  w6 = (w2 ? w6 : 0.0);
   w2 = (!w2);
-  w11 = w11 - w1;
-  w9 = w9 * w11;
-  w2 = (w2 ? w9 : 0.0);
-  w15 = w15 + w2;
-  w8 = (w8 ? w15 : 0.0);
-  w6 = w6 + w8;
-  w0 = w0 * w6;
-  w6 = in[3];
-  w6 = sqrt(w6);
-  w0 = w0 / w6;
+  w7 = w7 * w1;
+  w7 = w7 / w19;
+  w2 = (w2 ? w7 : 0.0);
+  w6 = w6 + w2;
+  w11 = (w11 ? w6 : 0.0);
+  w15 = w15 + w11;
+  w0 = w0 * w15;
+  w15 = in[3];
+  w15 = sqrt(w15);
+  w0 = w0 / w15;
   out[1] = w0;
   return 0;
 }

@@ -3,10 +3,10 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     7123bd974fdadc2fc7fc44abc9899dd7d0e0be1beb0d5824ad87ce9c44d87cf0
- * generator hash: 093dd5fa93ac30587fc81d3616b0c44a454b78a6d6df10a4db8af4b6574a3433
+ * generator hash: 03c8afee217ac98c45166c7a538cf9a850ccb80a7715dd0faa25b9fe6a33be4a
  * Arithmetic operations per function:
- *   valve_flow                       37
- *   valve_flows                     124
+ *   valve_flow                       39
+ *   valve_flows                     132
  *   actuator_force                    4
  *   chamber_pressure_rate             4
  */
@@ -23,10 +23,10 @@ extern "C" {
 /* hpa_iso_f32_valve_flow: mass flow through one orifice, reversing for Pd > Pu, laminar near Pd = Pu. [S 3.26-3.28]; laminar region [R] tests/test_valve.py
  *   in:  Pu (Pa), Pd (Pa), Tu (K), u (m^2)
  *   out: mdot (kg/s)
- *   operations: 37 (add 5, mul 9, div 2, sqrt 2, transcendental 3, compare 10, select 6) */
+ *   operations: 39 (add 6, mul 9, div 3, sqrt 2, transcendental 3, compare 10, select 6) */
 #define HPA_ISO_F32_VALVE_FLOW_N_IN 4
 #define HPA_ISO_F32_VALVE_FLOW_N_OUT 1
-#define HPA_ISO_F32_VALVE_FLOW_N_WORK 10  /* scalar temporaries on the stack */
+#define HPA_ISO_F32_VALVE_FLOW_N_WORK 11  /* scalar temporaries on the stack */
 #define HPA_ISO_F32_VALVE_FLOW_IN_PU 0
 #define HPA_ISO_F32_VALVE_FLOW_IN_PD 1
 #define HPA_ISO_F32_VALVE_FLOW_IN_TU 2
@@ -37,10 +37,10 @@ int hpa_iso_f32_valve_flow(const float *in, float *out);
 /* hpa_iso_f32_valve_flows: chamber inflows of the 5/3 valve with the model's supply and ambient. [S 3.83-3.84]
  *   in:  P1 (Pa), P2 (Pa), T1 (K), T2 (K), u (m^2)
  *   out: mdot1 (kg/s), mdot2 (kg/s)
- *   operations: 124 (add 20, mul 18, div 8, sqrt 4, transcendental 6, compare 36, select 32) */
+ *   operations: 132 (add 26, mul 18, div 10, sqrt 4, transcendental 6, compare 36, select 32) */
 #define HPA_ISO_F32_VALVE_FLOWS_N_IN 5
 #define HPA_ISO_F32_VALVE_FLOWS_N_OUT 2
-#define HPA_ISO_F32_VALVE_FLOWS_N_WORK 20  /* scalar temporaries on the stack */
+#define HPA_ISO_F32_VALVE_FLOWS_N_WORK 21  /* scalar temporaries on the stack */
 #define HPA_ISO_F32_VALVE_FLOWS_IN_P1 0
 #define HPA_ISO_F32_VALVE_FLOWS_IN_P2 1
 #define HPA_ISO_F32_VALVE_FLOWS_IN_T1 2

@@ -1,0 +1,82 @@
+"""Valve flow law [THEORY §2, §10, §11.1], evaluated on the generated C."""
+import math
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from derive import valve
+from derive.gas import Gas
+
+
+def test_critical_ratio_and_coefficients_match_theory_table():
+    g = sp.Rational(7, 5)
+    assert float(valve.critical_ratio(g)) == pytest.approx(0.5282818, abs=1e-7)
+    assert float(valve.choked_coefficient(g)) == pytest.approx(0.68473, abs=1e-5)
+    assert float(valve.subsonic_coefficient(g)) == pytest.approx(2.64575, abs=1e-5)
+
+
+def test_choked_flow_vector_of_section_10(compiled):
+    out = compiled.valve_flow(Pu=6e5, Pd=1e5, Tu=293.15, u=1e-6)
+    assert out["mdot"] == pytest.approx(1.41628e-3, abs=0.5e-8)  # the table gives 6 digits
+
+
+def test_isentropic_shape_is_continuous_at_the_critical_ratio():
+    g = sp.Rational(7, 5)
+    pcr = valve.critical_ratio(g)
+    subsonic_at_pcr = valve.isentropic_shape(pcr, g)
+    assert sp.simplify(subsonic_at_pcr - valve.choked_coefficient(g)) == 0
+
+
+def test_flow_is_continuous_at_pcr_in_the_c(compiled):
+    Pu = 5e5
+    pcr = float(valve.critical_ratio(sp.Rational(7, 5)))
+    lo = compiled.valve_flow(Pu=Pu, Pd=Pu * pcr * (1 - 1e-12), Tu=300.0, u=1e-6)["mdot"]
+    hi = compiled.valve_flow(Pu=Pu, Pd=Pu * pcr * (1 + 1e-12), Tu=300.0, u=1e-6)["mdot"]
+    assert abs(hi - lo) <= 1e-10 * abs(lo)
+
+
+def test_flow_is_monotone_decreasing_in_downstream_pressure(compiled, model):
+    Pd = np.linspace(0.2e5, 8e5, 4001)
+    m = compiled.valve_flow.evaluate_many(Pu=5e5, Pd=Pd, Tu=293.15, u=2e-6)["mdot"]
+    assert np.all(np.diff(m) <= 0)
+    assert m[0] > 0 > m[-1]
+
+
+def test_reverse_flow_is_antisymmetric(compiled):
+    a = compiled.valve_flow(Pu=4e5, Pd=2e5, Tu=310.0, u=1e-6)["mdot"]
+    b = compiled.valve_flow(Pu=2e5, Pd=4e5, Tu=310.0, u=1e-6)["mdot"]
+    assert b == pytest.approx(-a, rel=1e-15)
+
+
+def test_laminar_segment_matches_in_value_and_makes_flow_c1_at_equal_pressures(model):
+    """[R] The laminar region: value matched at r_lam; slope at Pd = Pu equal from both sides."""
+    gas = Gas.from_model(model)
+    r_lam = sp.Rational(repr(model["valve"]["laminar_ratio"]))
+    Pu, Pd, T = sp.symbols("P_u P_d T", positive=True)
+    flux = valve.mass_flux(Pu, Pd, T, gas, r_lam)
+    at = {Pu: sp.Integer(300000), T: sp.Rational(29315, 100)}
+    # value match at r_lam: the subsonic and laminar branches agree there
+    sub = valve.isentropic_shape(r_lam, gas.gamma)
+    lam = valve.flow_shape((1 - r_lam) * (1 - sp.Rational(1, 10**30)), gas.gamma, r_lam)
+    assert abs(float(sub - lam)) < 1e-25
+    # slope in Pd on either side of Pd = Pu
+    eps = sp.Rational(1, 10**6)
+    d = sp.diff(flux.subs(at), Pd)
+    slope_fwd = d.subs(Pd, 300000 * (1 - eps))
+    slope_rev = d.subs(Pd, 300000 * (1 + eps))
+    assert math.isfinite(float(slope_fwd))
+    assert float(slope_rev) == pytest.approx(float(slope_fwd), rel=1e-5)
+
+
+def test_five_three_valve_branches(compiled, model):
+    Ps, Po = model["supply"]["Ps"], model["ambient"]["Po"]
+    P1, P2, T1, T2, u = 3e5, 2.5e5, 300.0, 290.0, 2e-6
+    out = compiled.valve_flows(P1=P1, P2=P2, T1=T1, T2=T2, u=u)
+    assert out["mdot1"] == pytest.approx(compiled.valve_flow(Pu=Ps, Pd=P1, Tu=T1, u=u)["mdot"], rel=1e-14)
+    assert out["mdot2"] == pytest.approx(-compiled.valve_flow(Pu=P2, Pd=Po, Tu=T2, u=u)["mdot"], rel=1e-14)
+    out = compiled.valve_flows(P1=P1, P2=P2, T1=T1, T2=T2, u=-u)
+    assert out["mdot1"] == pytest.approx(-compiled.valve_flow(Pu=P1, Pd=Po, Tu=T1, u=u)["mdot"], rel=1e-14)
+    assert out["mdot2"] == pytest.approx(compiled.valve_flow(Pu=Ps, Pd=P2, Tu=T2, u=u)["mdot"], rel=1e-14)
+    closed = compiled.valve_flows(P1=P1, P2=P2, T1=T1, T2=T2, u=0.0)
+    assert closed == {"mdot1": 0.0, "mdot2": 0.0}
