@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     7123bd974fdadc2fc7fc44abc9899dd7d0e0be1beb0d5824ad87ce9c44d87cf0
- * generator hash: 03c8afee217ac98c45166c7a538cf9a850ccb80a7715dd0faa25b9fe6a33be4a
+ * generator hash: b9aee24a6174b49a2ab100089f191c322fa44002f47f3a203628a19830c9aa3f
  * Arithmetic operations per function:
  *   valve_flow                       39
  *   valve_flows                     132

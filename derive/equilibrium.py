@@ -1,0 +1,164 @@
+"""Where the actuator, with its current masses, gives a prescribed force [THEORY §4.2, §5, §6.2; R].
+
+Each chamber keeps its mass and moves along its process curve ``P V^n = const`` (``n = 1``
+isothermal, ``n = gamma`` adiabatic). Moving the piston from ``x`` to ``x + delta`` gives
+``P_i(x + delta) = P_i (1 + z_i)^-n`` with::
+
+    y1 = L1o + x,  y2 = L2o - x,  z1 = delta/y1,  z2 = -delta/y2,  a = P1 A1,  b = P2 A2
+
+and the offset ``delta`` solves the force balance [S 3.85, 3.90-3.91; §5]::
+
+    a (1 + z1)^-n - b (1 + z2)^-n = G          G = Po Ap (equilibrium xbar) or Po Ap + Fad (x_d)
+
+The left side falls strictly from +inf to -inf on ``delta in (-y1, y2)``, so the root is unique.
+
+- isothermal [R]: multiplying out gives ``G delta^2 - B delta + e y1 y2 = 0``,
+  ``B = G (y2 - y1) + a y1 + b y2``, ``e = a - b - G = Fa - Fad``. The root in the stroke is
+  ``delta = 2 e y1 y2 / (B + sqrt(B^2 - 4 G e y1 y2))`` [THEORY §6.2]: finite for ``G = 0``
+  (through rod, ``Fad = -Po Ap``) and free of cancellation for ``B >= 0``. ``B < 0`` happens in the
+  envelope (a chamber near vacuum against a large ``G``); there ``B + sqrt(.)`` cancels, and the same
+  sum is written ``-4 G c/(sqrt(.) - B)`` (both branches finite everywhere, see
+  :func:`isothermal_offset`). Proved by tests/test_equilibrium.py::test_isothermal_root_*.
+- adiabatic [R]: no closed form. Newton on the singularity-free form
+  ``r(delta) = a (1+z2)^gamma - (b + G (1+z2)^gamma)(1+z1)^gamma`` (``r`` has the sign of the force
+  balance on the open stroke, so a sign test keeps a bracket), started from ``delta_iso/gamma``,
+  bracketed in ``[-y1, y2]``, bisecting whenever the Newton point leaves the bracket, with a fixed
+  number of iterations so it emits as straight-line C. tests/test_equilibrium.py proves the
+  tolerance :data:`ADIABATIC_TOLERANCE` over the envelope :data:`ENVELOPE` on the generated C.
+
+Other modules import :func:`equilibrium_offset` (CasADi) and :func:`isothermal_offset` (sympy).
+"""
+from __future__ import annotations
+
+import casadi as ca
+import sympy as sp
+
+from .actuator import Cylinder
+from .chamber import polytropic_index
+from .gas import Gas
+
+# Newton iterations of the adiabatic root. With fewer, the worst case of the envelope below
+# (a chamber near vacuum asked for a force it can only give almost fully compressed) is not yet
+# converged; tests/test_equilibrium.py::test_adiabatic_root_converges_on_the_envelope shows both.
+ADIABATIC_ITERATIONS = 8
+# Proved bound on |delta - delta_exact| (m) over ENVELOPE, on the generated double C.
+ADIABATIC_TOLERANCE = 1e-14
+# The envelope the root is proved on: chamber pressures (Pa) from near vacuum to the supply
+# pressure (a multiple of Ps, so it follows the model), every stroke position including both
+# ends, and desired forces up to the force of chamber 1 at 1.25 Ps.
+ENVELOPE = {"P_min": 1.0e3, "P_max_over_Ps": 1.0, "F_max_over_Ps_A1": 1.25}
+
+# Smallest volume ratio 1 + z the Newton evaluates: keeps log() and the quotient in the slope
+# finite at the bracket ends (representable in float32 too). Roots in the envelope have
+# 1 + z > 1e-4, far above it.
+_MIN_VOLUME_RATIO = 1e-30
+# Newton's slope r' is negative near the root; where it is not, the Newton point is useless and
+# the step bisects. Clamping r' below -_FLAT_SLOPE keeps r/r' finite (also in float32).
+_FLAT_SLOPE = 1e-30
+
+
+def offset_coordinates(x, cyl: Cylinder):
+    """``(y1, y2) = (L1o + x, L2o - x)``: chamber lengths, the bracket of ``delta`` is ``(-y1, y2)``."""
+    return cyl.L1o + x, cyl.L2o - x
+
+
+def isothermal_offset(a, b, G, y1, y2):
+    """Isothermal root ``delta`` of ``a/(1+z1) - b/(1+z2) = G`` (sympy; finite on every branch) [R].
+
+    ``c = e y1 y2``, ``D = B^2 - 4 G c``. For ``B >= 0``: ``delta = 2c/(B + sqrt D)``. For ``B < 0``
+    the denominator is written ``-4 G c/(sqrt D + |B|)`` (the same number, without cancellation); on
+    the physical domain ``B + sqrt D > 0`` (shown in docs/theory.md), and ``sqrt D + |B| > 0`` where
+    ``B >= 0`` leaves that branch untaken, so neither branch divides by zero.
+    """
+    e = a - b - G
+    B = G * (y2 - y1) + a * y1 + b * y2
+    c = e * y1 * y2
+    root = sp.sqrt(sp.Max(B**2 - 4 * G * c, 0))
+    denominator = sp.Piecewise((B + root, B >= 0), (-4 * G * c / (root + sp.Abs(B)), True))
+    return 2 * c / denominator
+
+
+def _iso_offset_casadi(a, b, G, y1, y2):
+    """:func:`isothermal_offset` built directly in CasADi (same operations)."""
+    e = a - b - G
+    B = G * (y2 - y1) + a * y1 + b * y2
+    c = e * y1 * y2
+    root = ca.sqrt(ca.fmax(B * B - 4 * G * c, 0))
+    denominator = ca.if_else(B >= 0, B + root, -4 * G * c / (root + ca.fabs(B)))
+    return 2 * c / denominator
+
+
+def adiabatic_residual(delta, a, b, G, y1, y2, gamma):
+    """``(r, dr/ddelta)`` of ``r = a w2 - (b + G w2) w1``, ``w_i = (1 + z_i)^gamma`` (CasADi) [R]."""
+    v1 = ca.fmax(1 + delta / y1, _MIN_VOLUME_RATIO)
+    v2 = ca.fmax(1 - delta / y2, _MIN_VOLUME_RATIO)
+    w1 = ca.exp(gamma * ca.log(v1))
+    w2 = ca.exp(gamma * ca.log(v2))
+    dw1 = gamma * w1 / (v1 * y1)  # d w1 / d delta
+    dw2 = -gamma * w2 / (v2 * y2)
+    s = b + G * w2
+    r = a * w2 - s * w1
+    dr = (a - G * w1) * dw2 - s * dw1
+    return r, dr
+
+
+def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATIONS):
+    """Adiabatic root ``delta`` by bracketed, safeguarded Newton with a fixed count (CasADi SX) [R].
+
+    Each step: evaluate ``r`` at ``delta``; ``r > 0`` means ``delta`` lies left of the root, so it
+    replaces the lower end of the bracket, otherwise the upper; the Newton point
+    ``delta - r/r'`` is taken if it lies in the (closed) bracket, else the bracket's midpoint.
+    """
+    gamma = float(gamma)
+    lo, hi = -y1, y2
+    delta = _iso_offset_casadi(a, b, G, y1, y2) / gamma
+    for _ in range(iterations):
+        r, dr = adiabatic_residual(delta, a, b, G, y1, y2, gamma)
+        left = r > 0
+        lo = ca.if_else(left, delta, lo)
+        hi = ca.if_else(left, hi, delta)
+        newton = delta - r / ca.fmin(dr, -_FLAT_SLOPE)
+        inside = ca.logic_and(newton >= lo, newton <= hi)
+        delta = ca.if_else(inside, newton, 0.5 * (lo + hi))
+    return delta
+
+
+def equilibrium_offset(x, P1, P2, G, cyl: Cylinder, process: str, gas: Gas,
+                       iterations: int = ADIABATIC_ITERATIONS):
+    """``delta = x_ref - x`` where ``P1(x_ref) A1 - P2(x_ref) A2 = G`` along the process curves (CasADi).
+
+    Arguments: ``x, P1, P2, G`` CasADi SX (m, Pa, Pa, N); ``cyl`` a :class:`Cylinder`, ``gas`` a
+    :class:`Gas` (numbers, e.g. ``Cylinder.from_model(model)``), ``process`` ``"isothermal"`` or
+    ``"adiabatic"``. ``G = Po Ap`` gives the equilibrium ``xbar = x + delta`` [S 3.85, 3.90];
+    ``G = Po Ap + Fad`` the virtual position ``x_d = x + delta`` of §5 / §6.2. Returns SX ``delta``
+    (m), strictly inside ``(-y1, y2)`` with ``y1 = L1o + x``, ``y2 = L2o - x``. The isothermal root is
+    closed form; the adiabatic one takes ``iterations`` Newton steps (the default is proved to
+    :data:`ADIABATIC_TOLERANCE` m over :data:`ENVELOPE`). Pressures after the move:
+    ``P_i (1 + z_i)^-n`` (:func:`reference_pressures`).
+    """
+    A1, A2 = float(cyl.A1), float(cyl.A2)
+    y1 = float(cyl.L1o) + x
+    y2 = float(cyl.L2o) - x
+    a, b = P1 * A1, P2 * A2
+    if process == "isothermal":
+        return _iso_offset_casadi(a, b, G, y1, y2)
+    if process == "adiabatic":
+        return adiabatic_offset(a, b, G, y1, y2, float(gas.gamma), iterations)
+    polytropic_index(process, gas)  # raises with the allowed names
+    raise AssertionError
+
+
+def reference_pressures(x, P1, P2, delta, cyl: Cylinder, process: str, gas: Gas):
+    """``(P1 (1+z1)^-n, P2 (1+z2)^-n)``: each chamber's pressure at ``x + delta`` (CasADi or sympy)."""
+    n = polytropic_index(process, gas)
+    is_casadi = any(isinstance(v, (ca.SX, ca.MX, ca.DM)) for v in (x, P1, P2, delta))
+    y1, y2 = offset_coordinates(x, cyl)
+    if is_casadi:
+        y1, y2 = float(cyl.L1o) + x, float(cyl.L2o) - x
+        n = float(n)
+        v1, v2 = 1 + delta / y1, 1 - delta / y2
+        if n == 1.0:
+            return P1 / v1, P2 / v2
+        return P1 * ca.exp(-n * ca.log(v1)), P2 * ca.exp(-n * ca.log(v2))
+    v1, v2 = 1 + delta / y1, 1 - delta / y2
+    return P1 * v1**(-n), P2 * v2**(-n)
