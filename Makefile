@@ -27,5 +27,10 @@ run: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest
 
+# float32 C on QEMU's Cortex-M4F (mps2-an386): one JSON report per generated model
+firmware: $(STAMP)
+	@set -e; for m in $(patsubst generated/%/manifest.json,%,$(wildcard generated/*/manifest.json)); do \
+	  $(VENV)/bin/pneupass firmware $$m; done
+
 clean:
 	rm -rf build out .pytest_cache

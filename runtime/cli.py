@@ -4,6 +4,7 @@
     pneupass check-generated [MODEL ...]        fail, naming files, if generated/ is stale
     pneupass list [MODEL]                       models and their functions with signatures
     pneupass eval MODEL FUNCTION name=value ... evaluate the generated C; one JSON object on stdout
+    pneupass firmware MODEL [FUNCTION ...]      run the float32 C on QEMU's Cortex-M4F; one JSON report
 
 Usage errors exit with code 2 and a one-line message that lists the valid names.
 """
@@ -131,6 +132,25 @@ def _cmd_demo(args) -> int:
     return 0
 
 
+def _cmd_firmware(args) -> int:
+    """Cross-compile, run on QEMU's Cortex-M4F board, print the JSON report (runtime/firmware.py)."""
+    from .firmware import FirmwareError, FirmwareUsageError, budgets_met, firmware_report
+
+    try:
+        report = firmware_report(args.model, args.functions or None, args.out, args.vectors,
+                                 math_header=not args.plain_newlib)
+    except FirmwareUsageError as exc:
+        return _fail(str(exc))
+    except FirmwareError as exc:
+        return _fail(str(exc), 1)
+    print(json.dumps(report, indent=2))
+    if not budgets_met(report):
+        missed = [k for k, b in report["budgets"].items() if not b["ok"]]
+        print(f"pneupass: firmware budgets missed: {', '.join(missed)}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pneupass", description="Passive pneumatic controllers: derive, generate C, run.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -151,6 +171,13 @@ def build_parser() -> argparse.ArgumentParser:
     e.set_defaults(run=_cmd_eval)
     d = sub.add_parser("demo", help="evaluate a few functions of every generated model")
     d.set_defaults(run=_cmd_demo)
+    fw = sub.add_parser("firmware", help="run the float32 C on an emulated Cortex-M4F; prints a JSON report")
+    fw.add_argument("model")
+    fw.add_argument("functions", nargs="*", metavar="function", help="manifest functions (default: all)")
+    fw.add_argument("--vectors", type=int, default=512, help="golden vectors per function")
+    fw.add_argument("--out", help="build folder (default build/firmware/MODEL)")
+    fw.add_argument("--plain-newlib", action="store_true", help="without firmware/pneupass_math.h")
+    fw.set_defaults(run=_cmd_firmware)
     return p
 
 
