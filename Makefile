@@ -32,5 +32,9 @@ firmware: $(STAMP)
 	@set -e; for m in $(patsubst generated/%/manifest.json,%,$(wildcard generated/*/manifest.json)); do \
 	  $(VENV)/bin/pneupass firmware $$m; done
 
+# performance side by side (docs/performance.md); writes bench/results.json
+bench: $(STAMP)
+	$(VENV)/bin/pneupass bench
+
 clean:
 	rm -rf build out .pytest_cache

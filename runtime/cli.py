@@ -5,6 +5,7 @@
     pneupass list [MODEL]                       models and their functions with signatures
     pneupass eval MODEL FUNCTION name=value ... evaluate the generated C; one JSON object on stdout
     pneupass firmware MODEL [FUNCTION ...]      run the float32 C on QEMU's Cortex-M4F; one JSON report
+    pneupass bench [--quick]                    benchmark table; writes bench/results.json (bench/run.py)
 
 Usage errors exit with code 2 and a one-line message that lists the valid names.
 """
@@ -151,6 +152,22 @@ def _cmd_firmware(args) -> int:
     return 0
 
 
+def _cmd_bench(args) -> int:
+    """C loop, runtime, CasADi VM, lambdify side by side; loop and regeneration times (bench/run.py)."""
+    from .paths import PROJECT_ROOT
+
+    if str(PROJECT_ROOT) not in sys.path:  # bench/ sits next to the installed packages
+        sys.path.insert(0, str(PROJECT_ROOT))
+    from bench.run import main as bench_main
+
+    argv = (["--quick"] if args.quick else []) + (["--out", args.out] if args.out else [])
+    for m in args.model or []:
+        argv += ["--model", m]
+    for f in args.function or []:
+        argv += ["--function", f]
+    return bench_main(argv)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pneupass", description="Passive pneumatic controllers: derive, generate C, run.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -178,6 +195,12 @@ def build_parser() -> argparse.ArgumentParser:
     fw.add_argument("--out", help="build folder (default build/firmware/MODEL)")
     fw.add_argument("--plain-newlib", action="store_true", help="without firmware/pneupass_math.h")
     fw.set_defaults(run=_cmd_firmware)
+    b = sub.add_parser("bench", help="benchmark the generated C against the runtime, CasADi and lambdify")
+    b.add_argument("--quick", action="store_true", help="fewer rounds and points; under 60 s")
+    b.add_argument("--out", help="results JSON (default bench/results.json)")
+    b.add_argument("--model", action="append", help="only this model (repeatable)")
+    b.add_argument("--function", action="append", help="only this function (repeatable)")
+    b.set_defaults(run=_cmd_bench)
     return p
 
 
