@@ -1,9 +1,9 @@
 """Which functions a model emits: each physics module contributes its own ``functions(model)``."""
 from __future__ import annotations
 
-from . import actuator, chamber, valve
+from . import actuator, chamber, hpa, valve
 
-PHYSICS_MODULES = (valve, actuator, chamber)
+PHYSICS_MODULES = (valve, actuator, chamber, hpa)
 
 
 def functions_for(model) -> list:

@@ -31,11 +31,30 @@ MODELS_DIR = PROJECT_ROOT / "models"
 GENERATED_DIR = PROJECT_ROOT / "generated"
 
 
+def generator_sources() -> list[Path]:
+    """The ``derive/*.py`` files generation depends on: this module, the catalog and, transitively,
+    every ``derive`` module they import (found from the import statements, so the set does not
+    depend on what else a process happened to import)."""
+    import ast
+
+    todo, seen = ["generate", "catalog", "__init__"], set()
+    while todo:
+        name = todo.pop()
+        path = DERIVE_DIR / f"{name}.py"
+        if name in seen or not path.exists():
+            continue
+        seen.add(name)
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 1:
+                todo.extend([node.module] if node.module else [a.name for a in node.names])
+    return sorted(DERIVE_DIR / f"{n}.py" for n in seen)
+
+
 def generator_hash() -> str:
-    """SHA-256 over the generator's own sources and the versions of the libraries it runs on."""
+    """SHA-256 over :func:`generator_sources` and the versions of the libraries the generator runs on."""
     h = hashlib.sha256()
     h.update(f"pneupass {__version__} sympy {sp.__version__} casadi {ca.__version__}\n".encode())
-    for path in sorted(DERIVE_DIR.glob("*.py")):
+    for path in generator_sources():
         h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     return h.hexdigest()
 

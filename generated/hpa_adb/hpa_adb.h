@@ -3,12 +3,15 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     3f1047fa48513a4c155343702a32ebe72350045052360dc0ac594bae32928daf
- * generator hash: b9aee24a6174b49a2ab100089f191c322fa44002f47f3a203628a19830c9aa3f
+ * generator hash: 75cd275f0cacadb71cbf84926f771ae53927685cd262775c7706d4c33de62c12
  * Arithmetic operations per function:
  *   valve_flow                       39
  *   valve_flows                     132
  *   actuator_force                    4
  *   chamber_pressure_rate             9
+ *   controller_init                 533
+ *   controller_step                1740
+ *   design_flows                    173
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_ADB_H
@@ -76,6 +79,138 @@ int hpa_adb_actuator_force(const double *in, double *out);
 #define HPA_ADB_CHAMBER_PRESSURE_RATE_IN_VDOT 3
 #define HPA_ADB_CHAMBER_PRESSURE_RATE_OUT_PDOT 0
 int hpa_adb_chamber_pressure_rate(const double *in, double *out);
+
+/* hpa_adb_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
+ *   in:  meas[5] (mixed), params[13] (mixed)
+ *   out: state[11] (mixed)
+ *   operations: 533 (add 131, mul 145, div 47, sqrt 1, transcendental 38, compare 102, select 69) */
+#define HPA_ADB_CONTROLLER_INIT_N_IN 18
+#define HPA_ADB_CONTROLLER_INIT_N_OUT 11
+#define HPA_ADB_CONTROLLER_INIT_N_WORK 29  /* scalar temporaries on the stack */
+#define HPA_ADB_CONTROLLER_INIT_IN_MEAS 0
+#define HPA_ADB_CONTROLLER_INIT_IN_MEAS_X 0
+#define HPA_ADB_CONTROLLER_INIT_IN_MEAS_XDOT 1
+#define HPA_ADB_CONTROLLER_INIT_IN_MEAS_P1 2
+#define HPA_ADB_CONTROLLER_INIT_IN_MEAS_P2 3
+#define HPA_ADB_CONTROLLER_INIT_IN_MEAS_FH 4
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS 5
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_RHO 5
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_MV 6
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_KE 7
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_KP 8
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_LAM 9
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_E_MIN 10
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_E_MAX 11
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_E_F0 12
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_F_CUTOFF 13
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_V_TAU 14
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_TAU_V 15
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_TAU_AW 16
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_DT 17
+#define HPA_ADB_CONTROLLER_INIT_OUT_STATE 0
+#define HPA_ADB_CONTROLLER_INIT_OUT_STATE_XV 0
+#define HPA_ADB_CONTROLLER_INIT_OUT_STATE_XV_DOT 1
+#define HPA_ADB_CONTROLLER_INIT_OUT_STATE_F 2
+#define HPA_ADB_CONTROLLER_INIT_OUT_STATE_F_DOT 3
+#define HPA_ADB_CONTROLLER_INIT_OUT_STATE_E_F 4
+#define HPA_ADB_CONTROLLER_INIT_OUT_STATE_W_PREV 5
+#define HPA_ADB_CONTROLLER_INIT_OUT_STATE_FA_PREV 6
+#define HPA_ADB_CONTROLLER_INIT_OUT_STATE_X_PREV 7
+#define HPA_ADB_CONTROLLER_INIT_OUT_STATE_VIRTUAL_PENDING 8
+#define HPA_ADB_CONTROLLER_INIT_OUT_STATE_U_VALVE 9
+#define HPA_ADB_CONTROLLER_INIT_OUT_STATE_XDOT_F 10
+int hpa_adb_controller_init(const double *in, double *out);
+
+/* hpa_adb_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
+ *   in:  state[11] (mixed), meas[5] (mixed), params[13] (mixed)
+ *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed)
+ *   operations: 1740 (add 446, mul 458, div 130, sqrt 8, transcendental 97, compare 338, select 263) */
+#define HPA_ADB_CONTROLLER_STEP_N_IN 29
+#define HPA_ADB_CONTROLLER_STEP_N_OUT 34
+#define HPA_ADB_CONTROLLER_STEP_N_WORK 136  /* scalar temporaries on the stack */
+#define HPA_ADB_CONTROLLER_STEP_IN_STATE 0
+#define HPA_ADB_CONTROLLER_STEP_IN_STATE_XV 0
+#define HPA_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1
+#define HPA_ADB_CONTROLLER_STEP_IN_STATE_F 2
+#define HPA_ADB_CONTROLLER_STEP_IN_STATE_F_DOT 3
+#define HPA_ADB_CONTROLLER_STEP_IN_STATE_E_F 4
+#define HPA_ADB_CONTROLLER_STEP_IN_STATE_W_PREV 5
+#define HPA_ADB_CONTROLLER_STEP_IN_STATE_FA_PREV 6
+#define HPA_ADB_CONTROLLER_STEP_IN_STATE_X_PREV 7
+#define HPA_ADB_CONTROLLER_STEP_IN_STATE_VIRTUAL_PENDING 8
+#define HPA_ADB_CONTROLLER_STEP_IN_STATE_U_VALVE 9
+#define HPA_ADB_CONTROLLER_STEP_IN_STATE_XDOT_F 10
+#define HPA_ADB_CONTROLLER_STEP_IN_MEAS 11
+#define HPA_ADB_CONTROLLER_STEP_IN_MEAS_X 11
+#define HPA_ADB_CONTROLLER_STEP_IN_MEAS_XDOT 12
+#define HPA_ADB_CONTROLLER_STEP_IN_MEAS_P1 13
+#define HPA_ADB_CONTROLLER_STEP_IN_MEAS_P2 14
+#define HPA_ADB_CONTROLLER_STEP_IN_MEAS_FH 15
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS 16
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_RHO 16
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_MV 17
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_KE 18
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_KP 19
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_LAM 20
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_E_MIN 21
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_E_MAX 22
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_E_F0 23
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_F_CUTOFF 24
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_V_TAU 25
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_TAU_V 26
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_TAU_AW 27
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_DT 28
+#define HPA_ADB_CONTROLLER_STEP_OUT_U 0
+#define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE 1
+#define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE_XV 1
+#define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE_XV_DOT 2
+#define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE_F 3
+#define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE_F_DOT 4
+#define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE_E_F 5
+#define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE_W_PREV 6
+#define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE_FA_PREV 7
+#define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE_X_PREV 8
+#define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE_VIRTUAL_PENDING 9
+#define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE_U_VALVE 10
+#define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE_XDOT_F 11
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG 12
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_FAD 12
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_FAD_DOT 13
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_FA 14
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_W_ACT 15
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_W_E 16
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_E_F 17
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_P_X 18
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_STATUS 19
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_BETA 20
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_XV 21
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_XV_DOT 22
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_F 23
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_F_DOT 24
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_DISCARDED 25
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_VIRTUAL_WORK 26
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_U_DES 27
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_DELTA 28
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_XE 29
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_XE_DOT 30
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_XDOT_F 31
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_N 32
+#define HPA_ADB_CONTROLLER_STEP_OUT_DIAG_GAM 33
+int hpa_adb_controller_step(const double *in, double *out);
+
+/* hpa_adb_design_flows: chamber inflows of the controller's design flow model (what stage 2 inverts). [S 3.83-3.84]; adiabatic equivalent supply flow [R] THEORY §6.2
+ *   in:  P1 (Pa), P2 (Pa), u (m^2)
+ *   out: mdot1 (kg/s), mdot2 (kg/s)
+ *   operations: 173 (add 27, mul 40, div 14, sqrt 6, transcendental 16, compare 42, select 28) */
+#define HPA_ADB_DESIGN_FLOWS_N_IN 3
+#define HPA_ADB_DESIGN_FLOWS_N_OUT 2
+#define HPA_ADB_DESIGN_FLOWS_N_WORK 28  /* scalar temporaries on the stack */
+#define HPA_ADB_DESIGN_FLOWS_IN_P1 0
+#define HPA_ADB_DESIGN_FLOWS_IN_P2 1
+#define HPA_ADB_DESIGN_FLOWS_IN_U 2
+#define HPA_ADB_DESIGN_FLOWS_OUT_MDOT1 0
+#define HPA_ADB_DESIGN_FLOWS_OUT_MDOT2 1
+int hpa_adb_design_flows(const double *in, double *out);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,364 @@
+"""Single-DOF human power amplifier: the passive co-ordination controller [THEORY §6; laws R].
+
+A load ``M`` is pushed by the actuator, the person (``Fh``, measured) and the environment (``Fe``,
+not measured). The controller makes the machine a passive tool that amplifies the person's power
+by ``rho``, through velocity co-ordination with a virtual inertia ``Mv``::
+
+    virtual:  Mv xv'' = rho f - beta Fa                    (f: filtered Fh)
+    shape:    xE = x - xv,  ME = M Mv/(M + Mv),  ME xE'' = Fa + c f,  c = ME (1/M - rho/Mv)
+
+**Stage 1** (desired force, §6.1): ``Fad = -c f - KE xE' - KP xE``; ``Fad'`` is its derivative
+along the design model, taken by CasADi (``jtimes``) with ``xE'' = (Fa + c f)/ME`` and the force
+filter's ``f'``.
+
+**Stage 2** (valve, §6.2, divided form): with ``delta = x_d - x`` from derive/equilibrium.py and
+the quotients of derive/divided.py, ``N = k_d xv' + Fad' - lambda w_d`` and
+``u = sat(N / Gam(sign N))``. This makes ``V = 1/2 ME xE'^2 + 1/2 KP xE^2 + W_e`` decrease as
+``V' = -KE xE'^2 - lambda W_e`` on the design model without saturation (tests/test_hpa.py,
+THEORY §11.6). The adiabatic design uses the equivalent model flow ``(Ts/T_i) Psi(Ps, P_i, Ts)``
+on the supply paths (§6.2).
+
+**Passivity** (§6.3): a flywheel ``E_f`` with the measured, telescoping update, the three-option
+bound on the lag-predicted mean valve opening, and anti-windup of the virtual state. Energy the
+tank drops at ``E_max`` and virtual kinetic energy removed by anti-windup are reported as
+``discarded``; the virtual port's supply ``rho f (xv_{k+1} - xv_k)`` as ``virtual_work``.
+
+**Bad measurements** (NaN, Inf, pressure outside [1 kPa, 10 MPa], position more than 5 % of the
+stroke outside it, |x'| > 10 m/s, |Fh| > 10 kN) close the valve and set status bit 1; the state
+holds (the telescoping tank update then spans the gap). Every branch computes on substituted safe
+values, so nothing in the emitted C can return NaN.
+
+Emitted: ``controller_init(meas, params) -> state``, ``controller_step(state, meas, params) ->
+(u, next_state, diag)`` and ``design_flows(P1, P2, u)`` (the flow model stage 2 inverts).
+"""
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import sympy as sp
+
+from . import chamber, divided, equilibrium, valve
+from .actuator import Cylinder
+from .gas import Gas, exact
+from .spec import FunctionSpec, Port
+from .translate import Translator
+
+MEASUREMENTS = ("x", "xdot", "P1", "P2", "Fh")
+STATE = ("xv", "xv_dot", "f", "f_dot", "E_f", "W_prev", "Fa_prev", "x_prev", "virtual_pending",
+         "u_valve", "xdot_f")
+# THEORY §6.4 defaults (found by simulating this design on the §3.3 plant); rho = 3 in the middle of 2-5
+DEFAULT_GAINS = {
+    "rho": 3.0, "Mv": 1.0, "KE": 30.0, "KP": 4500.0, "lam": 800.0,
+    "E_min": 0.5, "E_max": 2.0, "E_f0": 1.0,
+    "f_cutoff": 30.0, "v_tau": 0.001, "tau_v": 0.003, "tau_aw": 0.02, "dt": 0.001,
+}
+PARAM_UNITS = {"rho": "1", "Mv": "kg", "KE": "N s/m", "KP": "N/m", "lam": "1/s", "E_min": "J", "E_max": "J",
+               "E_f0": "J", "f_cutoff": "Hz", "v_tau": "s", "tau_v": "s", "tau_aw": "s", "dt": "s"}
+DIAGNOSTICS = ("Fad", "Fad_dot", "Fa", "W_act", "W_e", "E_f", "p_x", "status", "beta", "xv", "xv_dot",
+               "f", "f_dot", "discarded", "virtual_work", "u_des", "delta", "xE", "xE_dot", "xdot_f",
+               "N", "Gam")
+# status bits
+BAD_MEASUREMENT, SATURATED, BOUND_LIMITED, DECOUPLED, INFEASIBLE, TANK_FULL = 1, 2, 4, 8, 16, 32
+STATUS_BITS = {"bad_measurement": BAD_MEASUREMENT, "saturated": SATURATED, "bound_limited": BOUND_LIMITED,
+               "decoupled": DECOUPLED, "infeasible": INFEASIBLE, "tank_full": TANK_FULL}
+
+GAM_FLOOR = 1e-9  # kg/(m^3 s) per m^2 of opening: far below any real Gam (~1e2), only guards 0
+BIG = 1e30
+
+
+class Design:
+    """The controller's design model, with the model file's numbers as floats and sympy laws as SX."""
+
+    def __init__(self, model):
+        self.process = model.design_process
+        gas = Gas.from_model(model)
+        cyl = Cylinder.from_model(model)
+        self.gas, self.cyl = gas, cyl
+        f = float
+        self.R, self.gamma = f(gas.R), f(gas.gamma)
+        self.Po, self.To = f(gas.Po), f(gas.To)
+        self.Ps, self.Ts = f(exact(model["supply"]["Ps"])), f(exact(model["supply"]["Ts"]))
+        self.A1, self.A2, self.Ap = f(cyl.A1), f(cyl.A2), f(cyl.Ap)
+        self.L1o, self.L2o, self.stroke = f(cyl.L1o), f(cyl.L2o), f(cyl.stroke)
+        self.M = f(exact(model["load"]["mass"]))
+        self.u_max = f(exact(model["valve"]["u_max"]))
+        self.n = 1.0 if self.process == "isothermal" else self.gamma
+        r_lam = exact(model["valve"]["laminar_ratio"])
+        Pu, Pd, Tu, P, zz = sp.symbols("Pu Pd Tu P z", real=True)
+        sx = {s: ca.SX.sym(str(s)) for s in (Pu, Pd, Tu, P, zz)}
+
+        def function(name, args, expr):
+            out = Translator({a: sx[a] for a in args})(expr)
+            return ca.Function(name, [sx[a] for a in args], [out])
+
+        n_exact = sp.Integer(1) if self.process == "isothermal" else gas.gamma
+        self.flux = function("flux", (Pu, Pd, Tu), valve.mass_flux(Pu, Pd, Tu, gas, r_lam))
+        self.temperature = function("T", (P,), chamber.temperature(P, self.process, gas) + 0 * P)
+        self.K = function("K", (zz,), divided.force_quotient(zz, n_exact))
+        self.g = function("g", (zz,), divided.energy_quotient(zz, n_exact))
+        self.H = function("H", (zz,), divided.effort_quotient(zz, n_exact))
+
+    def offset(self, x, P1, P2, G):
+        """``delta = x_d - x`` where the actuator with its current masses gives ``Po Ap + F = G``."""
+        return equilibrium.equilibrium_offset(x, P1, P2, G, self.cyl, self.process, self.gas)
+
+    def path_fluxes(self, P1, P2, T1, T2, opening_sign_positive):
+        """``(Psi1, Psi2)`` of the paths the 5/3 valve connects, >= 0 for normal pressures.
+
+        Supply paths use the equivalent model flow ``(Ts/T_i) Psi(Ps, P_i, Ts)`` (THEORY §6.2), which
+        is the plain design flow for the isothermal model (``T_i = To = Ts``)."""
+        if opening_sign_positive:
+            return (self.Ts / T1) * self.flux(self.Ps, P1, self.Ts), self.flux(P2, self.Po, T2)
+        return self.flux(P1, self.Po, T1), (self.Ts / T2) * self.flux(self.Ps, P2, self.Ts)
+
+
+def _design_flows(d: Design, P1, P2, u):
+    T1, T2 = d.temperature(P1), d.temperature(P2)
+    p1, p2 = d.path_fluxes(P1, P2, T1, T2, True)
+    m1, m2 = d.path_fluxes(P1, P2, T1, T2, False)
+    positive = u >= 0
+    psi1 = ca.if_else(positive, p1, m1)
+    psi2 = ca.if_else(positive, p2, m2)
+    return psi1 * u, -psi2 * u
+
+
+def _stage1(d: Design, xE, xE_dot, f, f_dot, Fa, prm):
+    """``Fad`` and its derivative along the design model (CasADi jtimes) [THEORY §6.1]."""
+    ME = d.M * prm["Mv"] / (d.M + prm["Mv"])
+    c = ME * (1.0 / d.M - prm["rho"] / prm["Mv"])
+    q = ca.SX.sym("q", 3)  # (xE, xE', f)
+    gains = ca.SX.sym("gains", 3)  # (c, KE, KP)
+    fad = -gains[0] * q[2] - gains[1] * q[1] - gains[2] * q[0]
+    qdot = ca.SX.sym("qdot", 3)
+    stage1 = ca.Function("stage1", [q, qdot, gains], [fad, ca.jtimes(fad, q, qdot)])
+    xE_ddot = (Fa + c * f) / ME  # the design model's shape dynamics with Fe = 0
+    Fad, Fad_dot = stage1(ca.vertcat(xE, xE_dot, f), ca.vertcat(xE_dot, xE_ddot, f_dot),
+                          ca.vertcat(c, prm["KE"], prm["KP"]))
+    return Fad, Fad_dot
+
+
+def _closest_feasible(target_ub, rhs, gam_plus, gam_minus, ub_lo, ub_hi):
+    """Mean opening closest to ``target_ub`` in ``[ub_lo, ub_hi]`` with ``gamma1(sign ub) ub <= rhs``.
+
+    On each branch the constraint is linear in ``ub``, so the feasible set is an interval; returns
+    ``(ub, feasible)``."""
+    def branch(gam, lo, hi):
+        safe = ca.if_else(ca.fabs(gam) > 1e-12, gam, 1.0)
+        limit = rhs / safe
+        lo2 = ca.if_else(gam < -1e-12, ca.fmax(lo, limit), lo)
+        hi2 = ca.if_else(gam > 1e-12, ca.fmin(hi, limit), hi)
+        # gam ~ 0: feasible iff rhs >= 0
+        empty = ca.logic_or(lo2 > hi2, ca.logic_and(ca.fabs(gam) <= 1e-12, rhs < 0))
+        point = ca.fmin(ca.fmax(target_ub, lo2), hi2)
+        dist = ca.if_else(empty, BIG, ca.fabs(point - target_ub))
+        return point, dist
+
+    p_plus, d_plus = branch(gam_plus, ca.fmax(ub_lo, 0.0), ub_hi)
+    p_minus, d_minus = branch(gam_minus, ub_lo, ca.fmin(ub_hi, 0.0))
+    plus = d_plus <= d_minus
+    return ca.if_else(plus, p_plus, p_minus), ca.fmin(d_plus, d_minus) < BIG
+
+
+def _measurement_ok(d: Design, m):
+    L = d.stroke
+    checks = [
+        ca.logic_and(m["x"] >= -0.05 * L, m["x"] <= 1.05 * L),
+        ca.fabs(m["xdot"]) <= 10.0,
+        ca.logic_and(m["P1"] >= 1e3, m["P1"] <= 1e7),
+        ca.logic_and(m["P2"] >= 1e3, m["P2"] <= 1e7),
+        ca.fabs(m["Fh"]) <= 1e4,
+    ]
+    ok = checks[0]
+    for c in checks[1:]:
+        ok = ca.logic_and(ok, c)
+    return ok  # every comparison is false for NaN
+
+
+def _safe_measurements(d: Design, m, ok):
+    safe = {"x": 0.5 * d.stroke, "xdot": 0.0, "P1": 2e5, "P2": 2e5, "Fh": 0.0}
+    return {k: ca.if_else(ok, m[k], safe[k]) for k in MEASUREMENTS}
+
+
+def _actuator_energy(d: Design, x, P1, P2):
+    """``W_act`` and the port efforts ``Phi_i`` relative to the equilibrium ``xbar`` [THEORY §4.2]."""
+    y1, y2 = d.L1o + x, d.L2o - x
+    a, b = P1 * d.A1, P2 * d.A2
+    dbar = d.offset(x, P1, P2, d.Po * d.Ap)
+    z1, z2 = dbar / y1, -dbar / y2
+    W = dbar * (a * d.g(z1) - b * d.g(z2))
+    T1, T2 = d.temperature(P1), d.temperature(P2)
+    Phi1 = d.R * T1 * z1 * d.H(z1)
+    Phi2 = d.R * T2 * z2 * d.H(z2)
+    return W, Phi1, Phi2
+
+
+def _step(d: Design, s, m_raw, prm):
+    ok = _measurement_ok(d, m_raw)
+    m = _safe_measurements(d, m_raw, ok)
+    x, xdot, P1, P2, Fh = (m[k] for k in MEASUREMENTS)
+    dt = prm["dt"]
+    a, b = P1 * d.A1, P2 * d.A2
+    Fa = a - b - d.Po * d.Ap
+    T1, T2 = d.temperature(P1), d.temperature(P2)
+    y1, y2 = d.L1o + x, d.L2o - x
+
+    # flywheel: measured, telescoping update for the last interval (THEORY §6.3 item 1)
+    W, Phi1, Phi2 = _actuator_energy(d, x, P1, P2)
+    tank_raw = s["E_f"] - (W - s["W_prev"]) - 0.5 * (Fa + s["Fa_prev"]) * (x - s["x_prev"]) + s["virtual_pending"]
+    E_f = ca.fmin(tank_raw, prm["E_max"])
+    dropped_by_tank = ca.fmax(tank_raw - prm["E_max"], 0.0)
+
+    # filters: critically damped force filter, exact for Fh held over the step; first-order velocity
+    w = 2 * math.pi * prm["f_cutoff"]
+    decay = ca.exp(-w * dt)
+    e0 = s["f"] - Fh
+    slope = s["f_dot"] + w * e0
+    f = Fh + (e0 + slope * dt) * decay
+    f_dot = (s["f_dot"] - w * slope * dt) * decay
+    xdot_f = s["xdot_f"] + (1 - ca.exp(-dt / prm["v_tau"])) * (xdot - s["xdot_f"])
+
+    # stage 1
+    xv, xv_dot = s["xv"], s["xv_dot"]
+    xE, xE_dot = x - xv, xdot_f - xv_dot
+    Fad, Fad_dot = _stage1(d, xE, xE_dot, f, f_dot, Fa, prm)
+
+    # stage 2, divided by delta = x_d - x
+    delta = d.offset(x, P1, P2, d.Po * d.Ap + Fad)
+    z1, z2 = delta / y1, -delta / y2
+    k_d = a * d.K(z1) / y1 + b * d.K(z2) / y2
+    w_d = a * d.g(z1) - b * d.g(z2)
+    W_e = delta * w_d
+    H1, H2 = d.H(z1), d.H(z2)
+    fp1, fp2 = d.path_fluxes(P1, P2, T1, T2, True)
+    fm1, fm2 = d.path_fluxes(P1, P2, T1, T2, False)
+    gam_plus = fp1 * d.R * T1 * H1 / y1 + fp2 * d.R * T2 * H2 / y2
+    gam_minus = fm1 * d.R * T1 * H1 / y1 + fm2 * d.R * T2 * H2 / y2
+    N = k_d * xv_dot + Fad_dot - prm["lam"] * w_d
+    Gam = ca.fmax(ca.if_else(N >= 0, gam_plus, gam_minus), GAM_FLOOR)
+    u_raw = N / Gam
+    u_des = ca.fmin(ca.fmax(u_raw, -d.u_max), d.u_max)
+    saturated = ca.fabs(u_raw) > d.u_max
+
+    # bound on the lag-predicted mean opening over the next step (THEORY §6.3 item 2)
+    hold = ca.exp(-dt / prm["tau_v"])
+    alpha = prm["tau_v"] / dt * (1 - hold)  # weight of the present valve opening in the step mean
+    u_valve = s["u_valve"]
+
+    def mean_opening(cmd):
+        return (1 - alpha) * cmd + alpha * u_valve
+
+    ub_lo, ub_hi = mean_opening(-d.u_max), mean_opening(d.u_max)
+    g1_plus = fp1 * Phi1 - fp2 * Phi2  # gamma1 on each branch: air power per unit opening
+    g1_minus = fm1 * Phi1 - fm2 * Phi2
+    avail = (E_f - prm["E_min"]) / dt
+    target = mean_opening(u_des)
+    ub_1, feasible_1 = _closest_feasible(target, avail + Fa * xv_dot, g1_plus, g1_minus, ub_lo, ub_hi)
+    ub_0, feasible_0 = _closest_feasible(target, avail, g1_plus, g1_minus, ub_lo, ub_hi)
+    # neither: the opening that takes the least power (an end or closed), valve decoupled
+    candidates = [ub_lo, ca.fmin(ca.fmax(0.0, ub_lo), ub_hi), ub_hi]
+    powers = [ca.if_else(c >= 0, g1_plus, g1_minus) * c for c in candidates]
+    ub_least = ca.if_else(powers[0] <= ca.fmin(powers[1], powers[2]), candidates[0],
+                          ca.if_else(powers[1] <= powers[2], candidates[1], candidates[2]))
+    beta = ca.if_else(feasible_1, 1.0, 0.0)
+    ub = ca.if_else(feasible_1, ub_1, ca.if_else(feasible_0, ub_0, ub_least))
+    limited = ca.logic_and(feasible_1, ca.fabs(ub_1 - target) > 1e-15 * d.u_max)
+    u_cmd = ca.fmin(ca.fmax((ub - alpha * u_valve) / (1 - alpha), -d.u_max), d.u_max)
+    p_x = ca.if_else(ub >= 0, g1_plus, g1_minus) * ub - beta * Fa * xv_dot
+
+    # virtual inertia (trapezoidal, so its kinetic energy changes by exactly (rho f - beta Fa) dxv)
+    xv_dot_next = xv_dot + dt * (prm["rho"] * f - beta * Fa) / prm["Mv"]
+    xv_moved = xv + dt * (xv_dot + xv_dot_next) / 2
+    dxv = xv_moved - xv
+    virtual_pending = beta * Fa * dxv
+    virtual_work = prm["rho"] * f * dxv
+
+    # anti-windup while the valve saturates or the bound acts (THEORY §6.3 item 3)
+    windup = ca.logic_or(ca.logic_or(saturated, limited), beta < 1)
+    pull = dt / prm["tau_aw"]
+    xv_next = ca.if_else(windup, xv_moved + pull * (x - xv_moved), xv_moved)
+    candidate = xv_dot_next + pull * (xdot_f - xv_dot_next)
+    shrink = ca.logic_and(windup, ca.fabs(candidate) < ca.fabs(xv_dot_next))
+    xv_dot_final = ca.if_else(shrink, candidate, xv_dot_next)
+    dropped_by_windup = 0.5 * prm["Mv"] * (xv_dot_next ** 2 - xv_dot_final ** 2)
+
+    u = ca.if_else(ok, u_cmd, 0.0)
+    next_state = {
+        "xv": xv_next, "xv_dot": xv_dot_final, "f": f, "f_dot": f_dot, "E_f": E_f, "W_prev": W,
+        "Fa_prev": Fa, "x_prev": x, "virtual_pending": virtual_pending,
+        "u_valve": u + (u_valve - u) * hold, "xdot_f": xdot_f,
+    }
+    held = dict(s)
+    held["u_valve"] = u_valve * hold  # valve closing from where it is
+    state_out = ca.vertcat(*[ca.if_else(ok, next_state[k], held[k]) for k in STATE])
+    status = (ca.if_else(ok, 0, BAD_MEASUREMENT) + ca.if_else(ca.logic_and(ok, saturated), SATURATED, 0)
+              + ca.if_else(ca.logic_and(ok, limited), BOUND_LIMITED, 0)
+              + ca.if_else(ca.logic_and(ok, ca.logic_and(beta < 1, feasible_0)), DECOUPLED, 0)
+              + ca.if_else(ca.logic_and(ok, ca.logic_and(beta < 1, ca.logic_not(feasible_0))), INFEASIBLE, 0)
+              + ca.if_else(ca.logic_and(ok, tank_raw > prm["E_max"]), TANK_FULL, 0))
+    diag = {
+        "Fad": Fad, "Fad_dot": Fad_dot, "Fa": Fa, "W_act": W, "W_e": W_e, "E_f": E_f, "p_x": p_x,
+        "status": status, "beta": beta, "xv": xv_next, "xv_dot": xv_dot_final, "f": f, "f_dot": f_dot,
+        "discarded": dropped_by_tank + dropped_by_windup, "virtual_work": virtual_work, "u_des": u_des,
+        "delta": delta, "xE": xE, "xE_dot": xE_dot, "xdot_f": xdot_f, "N": N, "Gam": Gam,
+    }
+    diag_out = ca.vertcat(*[diag[k] if k == "status" else ca.if_else(ok, diag[k], 0.0) for k in DIAGNOSTICS])
+    return u, state_out, diag_out
+
+
+def _init(d: Design, m_raw, prm):
+    ok = _measurement_ok(d, m_raw)
+    m = _safe_measurements(d, m_raw, ok)
+    W, _, _ = _actuator_energy(d, m["x"], m["P1"], m["P2"])
+    Fa = m["P1"] * d.A1 - m["P2"] * d.A2 - d.Po * d.Ap
+    init = {"xv": m["x"], "xv_dot": m["xdot"], "f": m["Fh"], "f_dot": 0.0, "E_f": prm["E_f0"], "W_prev": W,
+            "Fa_prev": Fa, "x_prev": m["x"], "virtual_pending": 0.0, "u_valve": 0.0, "xdot_f": m["xdot"]}
+    return ca.vertcat(*[ca.SX(init[k]) if isinstance(init[k], float) else init[k] for k in STATE])
+
+
+def _unpack(vec, names):
+    return {n: vec[i] for i, n in enumerate(names)}
+
+
+def functions(model) -> list:
+    d = Design(model)
+    state_port = Port("state", "mixed", "controller state (see elements)", elements=STATE)
+    meas_port = Port("meas", "mixed", "sensed x [m], xdot [m/s], P1, P2 [Pa], Fh [N]", elements=MEASUREMENTS)
+    params_port = Port("params", "mixed", "gains and rates; units: " +
+                       ", ".join(f"{k} [{PARAM_UNITS[k]}]" for k in DEFAULT_GAINS),
+                       elements=tuple(DEFAULT_GAINS), defaults=tuple(DEFAULT_GAINS.values()))
+
+    def step(sx):
+        u, nxt, diag = _step(d, _unpack(sx["state"], STATE), _unpack(sx["meas"], MEASUREMENTS),
+                             _unpack(sx["params"], tuple(DEFAULT_GAINS)))
+        return {"u": u, "next_state": nxt, "diag": diag}
+
+    def init(sx):
+        return {"state": _init(d, _unpack(sx["meas"], MEASUREMENTS), _unpack(sx["params"], tuple(DEFAULT_GAINS)))}
+
+    def flows(sx):
+        m1, m2 = _design_flows(d, sx["P1"], sx["P2"], sx["u"])
+        return {"mdot1": m1, "mdot2": m2}
+
+    return [
+        FunctionSpec(
+            name="controller_init", doc="initial controller state from the first measurement",
+            source="[R] THEORY §6.3; tests/test_hpa.py",
+            inputs=[meas_port, params_port], outputs=[state_port], casadi_outputs=init),
+        FunctionSpec(
+            name="controller_step", doc="one fixed-step update of the passive amplifier controller",
+            source="[R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py",
+            inputs=[state_port, meas_port, params_port],
+            outputs=[Port("u", "m^2", "valve command (signed effective area)"),
+                     Port("next_state", "mixed", "state for the next call", elements=STATE),
+                     Port("diag", "mixed", "diagnostics; status bits " +
+                          ", ".join(f"{v}={k}" for k, v in STATUS_BITS.items()), elements=DIAGNOSTICS)],
+            casadi_outputs=step),
+        FunctionSpec(
+            name="design_flows", doc="chamber inflows of the controller's design flow model (what stage 2 inverts)",
+            source="[S 3.83-3.84]; adiabatic equivalent supply flow [R] THEORY §6.2",
+            inputs=[Port("P1", "Pa", "chamber 1 pressure"), Port("P2", "Pa", "chamber 2 pressure"),
+                    Port("u", "m^2", "signed valve opening")],
+            outputs=[Port("mdot1", "kg/s", "inflow into chamber 1"), Port("mdot2", "kg/s", "inflow into chamber 2")],
+            casadi_outputs=flows),
+    ]

@@ -1,0 +1,135 @@
+"""The amplifier controller (derive/hpa.py) on the generated C [THEORY §6, §11.6, §11.10]."""
+import math
+
+import numpy as np
+import pytest
+
+from derive import hpa
+from derive.hpa import DEFAULT_GAINS, DIAGNOSTICS, MEASUREMENTS, STATE
+
+PARAM_NAMES = tuple(DEFAULT_GAINS)
+
+
+def _vec(values, names):
+    return np.array([values[n] for n in names], dtype=float)
+
+
+def _design(model):
+    return hpa.Design(model)
+
+
+def _random_point(rng, d, gains):
+    x = rng.uniform(0.005, d.stroke - 0.005)
+    meas = {"x": x, "xdot": rng.uniform(-0.3, 0.3), "P1": rng.uniform(1.5e5, 5.5e5),
+            "P2": rng.uniform(1.5e5, 5.5e5), "Fh": rng.uniform(-60, 60)}
+    state = {"xv": x + rng.uniform(-2e-3, 2e-3), "xv_dot": meas["xdot"] + rng.uniform(-0.05, 0.05),
+             "f": meas["Fh"] + rng.uniform(-5, 5), "f_dot": rng.uniform(-300, 300), "E_f": 1e6,
+             "W_prev": 0.0, "Fa_prev": 0.0, "x_prev": x, "virtual_pending": 0.0, "u_valve": 0.0,
+             "xdot_f": meas["xdot"] + rng.uniform(-0.01, 0.01)}
+    return state, meas
+
+
+def _port_efforts(d, x, P1, P2, delta):
+    """``Phi(P_i, P_id)`` from the process curves, written from THEORY §4.1/§5 (not from divided.py)."""
+    y1, y2 = d.L1o + x, d.L2o - x
+    v1, v2 = 1 + delta / y1, 1 - delta / y2
+    if d.process == "isothermal":
+        return d.R * d.To * math.log(v1), d.R * d.To * math.log(v2)  # ln(P/Pd) = n ln(V(x_d)/V(x))
+    cp = d.gamma * d.R / (d.gamma - 1)
+    T1 = d.To * (P1 / d.Po) ** ((d.gamma - 1) / d.gamma)
+    T2 = d.To * (P2 / d.Po) ** ((d.gamma - 1) / d.gamma)
+    return cp * T1 * (1 - v1 ** (1 - d.gamma)), cp * T2 * (1 - v2 ** (1 - d.gamma))
+
+
+def test_lyapunov_identity_at_random_points_in_the_c(model, compiled):
+    """§11.6: without saturation and Fe, V' = -KE xE'^2 - lambda W_e on the design model."""
+    d = _design(model)
+    gains = dict(DEFAULT_GAINS, E_max=1e7)
+    step = compiled.controller_step
+    flows = compiled.design_flows
+    rng = np.random.default_rng(3)
+    checked = 0
+    worst = 0.0
+    for _ in range(400):
+        state, meas = _random_point(rng, d, gains)
+        out = step(state=_vec(state, STATE), meas=_vec(meas, MEASUREMENTS), params=_vec(gains, PARAM_NAMES))
+        diag = dict(zip(DIAGNOSTICS, out["diag"]))
+        assert diag["status"] == 0 or int(diag["status"]) & hpa.SATURATED
+        if int(diag["status"]) != 0:
+            continue
+        u = out["u"]
+        assert u == pytest.approx(diag["u_des"], rel=1e-12, abs=1e-18)
+        mdot = flows(P1=meas["P1"], P2=meas["P2"], u=u)
+        Mv = gains["Mv"]
+        ME = d.M * Mv / (d.M + Mv)
+        c = ME * (1 / d.M - gains["rho"] / Mv)
+        xE, xE_dot, f = diag["xE"], diag["xE_dot"], diag["f"]
+        Fa, Fad, delta = diag["Fa"], diag["Fad"], diag["delta"]
+        xdot = diag["xdot_f"]  # the controller's velocity is the model's velocity
+        Phi1, Phi2 = _port_efforts(d, meas["x"], meas["P1"], meas["P2"], delta)
+        We_dot = mdot["mdot1"] * Phi1 + mdot["mdot2"] * Phi2 - (Fa - Fad) * xdot - diag["Fad_dot"] * delta
+        V_dot = xE_dot * (Fa + c * f) + gains["KP"] * xE * xE_dot + We_dot
+        want = -gains["KE"] * xE_dot**2 - gains["lam"] * diag["W_e"]
+        scale = abs(mdot["mdot1"] * Phi1) + abs(mdot["mdot2"] * Phi2) + abs(xE_dot * (Fa + c * f)) + abs(want)
+        worst = max(worst, abs(V_dot - want) / scale)
+        checked += 1
+    assert checked >= 100
+    assert worst < 1e-9, worst
+
+
+def test_force_error_energy_is_nonnegative_and_zero_at_the_desired_force(model, compiled):
+    d = _design(model)
+    step = compiled.controller_step
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        state, meas = _random_point(rng, d, DEFAULT_GAINS)
+        out = step(state=_vec(state, STATE), meas=_vec(meas, MEASUREMENTS), params=_vec(DEFAULT_GAINS, PARAM_NAMES))
+        diag = dict(zip(DIAGNOSTICS, out["diag"]))
+        assert diag["W_e"] >= 0
+        assert diag["W_act"] >= 0
+        assert np.sign(diag["delta"]) == np.sign(diag["Fa"] - diag["Fad"])  # Fa falls as x grows
+
+
+@pytest.mark.parametrize("field, value", [("x", float("nan")), ("P1", -1e5), ("P2", float("inf")),
+                                          ("x", 0.5), ("Fh", float("nan")), ("xdot", float("-inf"))])
+def test_bad_measurements_close_the_valve_and_hold_the_state(model, compiled, field, value):
+    d = _design(model)
+    state, meas = _random_point(np.random.default_rng(1), d, DEFAULT_GAINS)
+    meas[field] = value
+    s = _vec(state, STATE)
+    out = compiled.controller_step(state=s, meas=_vec(meas, MEASUREMENTS), params=_vec(DEFAULT_GAINS, PARAM_NAMES))
+    diag = dict(zip(DIAGNOSTICS, out["diag"]))
+    assert out["u"] == 0.0
+    assert int(diag["status"]) & hpa.BAD_MEASUREMENT
+    assert np.all(np.isfinite(out["next_state"])) and np.all(np.isfinite(out["diag"]))
+    held = [k for k in STATE if k != "u_valve"]
+    idx = [STATE.index(k) for k in held]
+    assert np.array_equal(out["next_state"][idx], s[idx])
+
+
+def test_outputs_are_finite_over_a_wide_random_envelope(model, compiled):
+    """§11.10: no NaN/Inf for any valid measurement and any state the loop can reach (and more)."""
+    d = _design(model)
+    rng = np.random.default_rng(21)
+    step = compiled.controller_step.bind()
+    for _ in range(3000):
+        meas = {"x": rng.uniform(-0.004, d.stroke + 0.004), "xdot": rng.uniform(-3, 3),
+                "P1": 10 ** rng.uniform(3.1, 6.9), "P2": 10 ** rng.uniform(3.1, 6.9), "Fh": rng.uniform(-2e3, 2e3)}
+        state = {k: rng.uniform(-1, 1) for k in STATE}
+        state.update(xv=rng.uniform(-0.1, 0.2), E_f=rng.uniform(-1, 3), x_prev=rng.uniform(0, d.stroke),
+                     u_valve=rng.uniform(-d.u_max, d.u_max), W_prev=rng.uniform(0, 50), Fa_prev=rng.uniform(-500, 500))
+        gains = dict(DEFAULT_GAINS, rho=rng.uniform(1, 6), Mv=rng.uniform(0.3, 3), KP=rng.uniform(0, 1e4))
+        step.inputs["state"][:] = _vec(state, STATE)
+        step.inputs["meas"][:] = _vec(meas, MEASUREMENTS)
+        step.inputs["params"][:] = _vec(gains, PARAM_NAMES)
+        out = step()
+        assert np.all(np.isfinite(out)), (meas, state)
+        assert abs(out[0]) <= d.u_max
+
+
+def test_controller_init_starts_co_ordinated_with_a_full_tank(model, compiled):
+    meas = {"x": 0.05, "xdot": 0.0, "P1": 3e5, "P2": 3.2e5, "Fh": 4.0}
+    st = compiled.controller_init(meas=_vec(meas, MEASUREMENTS), params=_vec(DEFAULT_GAINS, PARAM_NAMES))["state"]
+    state = dict(zip(STATE, st))
+    assert state["xv"] == 0.05 and state["f"] == 4.0 and state["E_f"] == DEFAULT_GAINS["E_f0"]
+    assert state["W_prev"] > 0
