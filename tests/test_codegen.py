@@ -81,6 +81,8 @@ def test_float32_stays_inside_its_budget(model, specs, compiled, compiled_f32):
     """
     rng = np.random.default_rng(99)
     for spec in specs.values():
+        if any(p.size > 1 for p in spec.inputs):
+            continue  # state-vector functions: on realistic points in tests/test_hpa.py
         points = {k: v.astype(np.float32).astype(np.float64) for k, v in sample(spec, model, 400, rng).items()}
         d = compiled[spec.name].evaluate_many(**points)
         f = compiled_f32[spec.name].evaluate_many(**points)

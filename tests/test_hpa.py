@@ -133,3 +133,28 @@ def test_controller_init_starts_co_ordinated_with_a_full_tank(model, compiled):
     state = dict(zip(STATE, st))
     assert state["xv"] == 0.05 and state["f"] == 4.0 and state["E_f"] == DEFAULT_GAINS["E_f0"]
     assert state["W_prev"] > 0
+
+
+def test_float32_controller_matches_double_at_unsaturated_points(model, compiled, compiled_f32):
+    """Budget 1e-4 of each output's scale over the sample (float inputs for both builds)."""
+    d = _design(model)
+    rng = np.random.default_rng(17)
+    rows_d, rows_f = [], []
+    for _ in range(300):
+        state, meas = _random_point(rng, d, DEFAULT_GAINS)
+        state["E_f"] = 1.5
+        args = {k: v.astype(np.float32).astype(float) for k, v in
+                dict(state=_vec(state, STATE), meas=_vec(meas, MEASUREMENTS), params=_vec(DEFAULT_GAINS, PARAM_NAMES)).items()}
+        a = compiled.controller_step(**args)
+        b = compiled_f32.controller_step(**args)
+        if int(a["diag"][DIAGNOSTICS.index("status")]) != int(b["diag"][DIAGNOSTICS.index("status")]):
+            continue  # a branch decided differently at float resolution
+        rows_d.append(np.concatenate([[a["u"]], a["next_state"], a["diag"]]))
+        rows_f.append(np.concatenate([[b["u"]], b["next_state"], b["diag"]]))
+    D, F = np.array(rows_d), np.array(rows_f)
+    assert len(D) >= 250
+    scale = np.max(np.abs(D), axis=0)
+    names = ["u"] + [f"next_state.{k}" for k in STATE] + [f"diag.{k}" for k in DIAGNOSTICS]
+    err = np.max(np.abs(F - D), axis=0) / np.where(scale > 0, scale, 1.0)
+    worst = int(np.argmax(err))
+    assert err[worst] <= 1e-4, (names[worst], float(err[worst]))
