@@ -1,9 +1,9 @@
 """Which functions a model emits: each physics module contributes its own ``functions(model)``."""
 from __future__ import annotations
 
-from . import actuator, chamber, hpa, valve
+from . import actuator, chamber, energy, hpa, plant, valve
 
-PHYSICS_MODULES = (valve, actuator, chamber, hpa)
+PHYSICS_MODULES = (valve, actuator, chamber, energy, hpa, plant)
 
 
 def functions_for(model) -> list:

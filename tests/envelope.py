@@ -40,11 +40,32 @@ def port_range(function: str, port, model) -> tuple[float, float]:
     return _resolve(lo, model), _resolve(hi, model)
 
 
+def _plant_envelope(model):
+    from derive.plant import operating_envelope
+
+    return operating_envelope(model)
+
+
+# function -> (model -> {port: {element: (low, high)}}): per-element ranges of mixed-unit vector ports
+ELEMENT_RANGES = {"plant_step": _plant_envelope, "plant_init": _plant_envelope}
+
+
+def _element_range(spec, port, model):
+    provider = ELEMENT_RANGES.get(spec.name)
+    ranges = provider(model).get(port.name) if provider else None
+    if not ranges:
+        return None
+    names = port.elements or (port.name,)
+    return (np.array([ranges[e][0] for e in names]), np.array([ranges[e][1] for e in names]))
+
+
 def sample(spec, model, n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
     """``n`` random points; vectors get independent elements in the port's range."""
     out = {}
     for p in spec.inputs:
-        lo, hi = port_range(spec.name, p, model)
+        lo, hi = _element_range(spec, p, model) or port_range(spec.name, p, model)
+        if p.size == 1:
+            lo, hi = np.squeeze(lo)[()], np.squeeze(hi)[()]
         shape = (n,) if p.size == 1 else (n, p.size)
         out[p.name] = rng.uniform(lo, hi, size=shape)
     return out

@@ -3,15 +3,26 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     3f1047fa48513a4c155343702a32ebe72350045052360dc0ac594bae32928daf
- * generator hash: 75cd275f0cacadb71cbf84926f771ae53927685cd262775c7706d4c33de62c12
+ * generator hash: b297761e2b9ec88db8d80bdd425ae8816f99baf2255f9bc8824d0656d1e31f43
  * Arithmetic operations per function:
  *   valve_flow                       39
  *   valve_flows                     132
  *   actuator_force                    4
  *   chamber_pressure_rate             9
- *   controller_init                 533
- *   controller_step                1740
+ *   chamber_energy                   46
+ *   chamber_port_effort               5
+ *   chamber_exergy                  100
+ *   chamber_flow_exergy              39
+ *   actuator_energy                 510
+ *   force_error_energy              513
+ *   actuator_exergy                 205
+ *   port_gains                      990
+ *   energy_rates                    875
+ *   controller_init                 389
+ *   controller_step                1452
  *   design_flows                    173
+ *   plant_step                    18555
+ *   plant_init                       69
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_ADB_F32_H
@@ -80,10 +91,142 @@ int hpa_adb_f32_actuator_force(const float *in, float *out);
 #define HPA_ADB_F32_CHAMBER_PRESSURE_RATE_OUT_PDOT 0
 int hpa_adb_f32_chamber_pressure_rate(const float *in, float *out);
 
+/* hpa_adb_f32_chamber_energy: stored work of one chamber against ambient, adiabatic process. [S 3.39]; tests/test_energy.py
+ *   in:  P (Pa), V (m^3)
+ *   out: W (J)
+ *   operations: 46 (add 13, mul 19, div 1, transcendental 5, compare 4, select 4) */
+#define HPA_ADB_F32_CHAMBER_ENERGY_N_IN 2
+#define HPA_ADB_F32_CHAMBER_ENERGY_N_OUT 1
+#define HPA_ADB_F32_CHAMBER_ENERGY_N_WORK 16  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_CHAMBER_ENERGY_IN_P 0
+#define HPA_ADB_F32_CHAMBER_ENERGY_IN_V 1
+#define HPA_ADB_F32_CHAMBER_ENERGY_OUT_W 0
+int hpa_adb_f32_chamber_energy(const float *in, float *out);
+
+/* hpa_adb_f32_chamber_port_effort: fluid-port effort of one chamber (Cp (T - To)). [S 3.58, 3.67, 3.71, 3.72]; identity proved in tests/test_energy.py
+ *   in:  P (Pa)
+ *   out: Phi (J/kg)
+ *   operations: 5 (add 1, mul 2, transcendental 2) */
+#define HPA_ADB_F32_CHAMBER_PORT_EFFORT_N_IN 1
+#define HPA_ADB_F32_CHAMBER_PORT_EFFORT_N_OUT 1
+#define HPA_ADB_F32_CHAMBER_PORT_EFFORT_N_WORK 4  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_CHAMBER_PORT_EFFORT_IN_P 0
+#define HPA_ADB_F32_CHAMBER_PORT_EFFORT_OUT_PHI 0
+int hpa_adb_f32_chamber_port_effort(const float *in, float *out);
+
+/* hpa_adb_f32_chamber_exergy: maximum extractable work of one chamber against the ambient (closed-system exergy). [R] THEORY 4.3; tests/test_energy.py
+ *   in:  P (Pa), T (K), V (m^3)
+ *   out: X (J)
+ *   operations: 100 (add 28, mul 41, div 13, transcendental 2, compare 8, select 8) */
+#define HPA_ADB_F32_CHAMBER_EXERGY_N_IN 3
+#define HPA_ADB_F32_CHAMBER_EXERGY_N_OUT 1
+#define HPA_ADB_F32_CHAMBER_EXERGY_N_WORK 21  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_CHAMBER_EXERGY_IN_P 0
+#define HPA_ADB_F32_CHAMBER_EXERGY_IN_T 1
+#define HPA_ADB_F32_CHAMBER_EXERGY_IN_V 2
+#define HPA_ADB_F32_CHAMBER_EXERGY_OUT_X 0
+int hpa_adb_f32_chamber_exergy(const float *in, float *out);
+
+/* hpa_adb_f32_chamber_flow_exergy: flow exergy: the fluid-port effort of the exergy. [R] THEORY 4.3; tests/test_energy.py
+ *   in:  P (Pa), T (K)
+ *   out: psi (J/kg)
+ *   operations: 39 (add 14, mul 14, div 1, transcendental 2, compare 4, select 4) */
+#define HPA_ADB_F32_CHAMBER_FLOW_EXERGY_N_IN 2
+#define HPA_ADB_F32_CHAMBER_FLOW_EXERGY_N_OUT 1
+#define HPA_ADB_F32_CHAMBER_FLOW_EXERGY_N_WORK 17  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_CHAMBER_FLOW_EXERGY_IN_P 0
+#define HPA_ADB_F32_CHAMBER_FLOW_EXERGY_IN_T 1
+#define HPA_ADB_F32_CHAMBER_FLOW_EXERGY_OUT_PSI 0
+int hpa_adb_f32_chamber_flow_exergy(const float *in, float *out);
+
+/* hpa_adb_f32_actuator_energy: stored work of both chambers against their equilibrium (bracketed Newton root). [S 3.85, 3.90-3.93]; root and W [R] tests/test_equilibrium.py, tests/test_energy_two_chamber.py
+ *   in:  x (m), P1 (Pa), P2 (Pa)
+ *   out: W (J), xbar (m), Pbar1 (Pa), Pbar2 (Pa)
+ *   operations: 510 (add 128, mul 152, div 45, sqrt 1, transcendental 42, compare 84, select 58) */
+#define HPA_ADB_F32_ACTUATOR_ENERGY_N_IN 3
+#define HPA_ADB_F32_ACTUATOR_ENERGY_N_OUT 4
+#define HPA_ADB_F32_ACTUATOR_ENERGY_N_WORK 29  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_ACTUATOR_ENERGY_IN_X 0
+#define HPA_ADB_F32_ACTUATOR_ENERGY_IN_P1 1
+#define HPA_ADB_F32_ACTUATOR_ENERGY_IN_P2 2
+#define HPA_ADB_F32_ACTUATOR_ENERGY_OUT_W 0
+#define HPA_ADB_F32_ACTUATOR_ENERGY_OUT_XBAR 1
+#define HPA_ADB_F32_ACTUATOR_ENERGY_OUT_PBAR1 2
+#define HPA_ADB_F32_ACTUATOR_ENERGY_OUT_PBAR2 3
+int hpa_adb_f32_actuator_energy(const float *in, float *out);
+
+/* hpa_adb_f32_force_error_energy: force-error energy W_e and virtual position x_d (bracketed Newton root). [R] THEORY 5; tests/test_energy_two_chamber.py
+ *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N)
+ *   out: We (J), xd (m), P1d (Pa), P2d (Pa)
+ *   operations: 513 (add 129, mul 154, div 45, sqrt 1, transcendental 42, compare 84, select 58) */
+#define HPA_ADB_F32_FORCE_ERROR_ENERGY_N_IN 4
+#define HPA_ADB_F32_FORCE_ERROR_ENERGY_N_OUT 4
+#define HPA_ADB_F32_FORCE_ERROR_ENERGY_N_WORK 29  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_FORCE_ERROR_ENERGY_IN_X 0
+#define HPA_ADB_F32_FORCE_ERROR_ENERGY_IN_P1 1
+#define HPA_ADB_F32_FORCE_ERROR_ENERGY_IN_P2 2
+#define HPA_ADB_F32_FORCE_ERROR_ENERGY_IN_FAD 3
+#define HPA_ADB_F32_FORCE_ERROR_ENERGY_OUT_WE 0
+#define HPA_ADB_F32_FORCE_ERROR_ENERGY_OUT_XD 1
+#define HPA_ADB_F32_FORCE_ERROR_ENERGY_OUT_P1D 2
+#define HPA_ADB_F32_FORCE_ERROR_ENERGY_OUT_P2D 3
+int hpa_adb_f32_force_error_energy(const float *in, float *out);
+
+/* hpa_adb_f32_actuator_exergy: maximum extractable work of both chambers against one reservoir at To. [R] THEORY 4.3; tests/test_energy_two_chamber.py
+ *   in:  x (m), P1 (Pa), T1 (K), P2 (Pa), T2 (K)
+ *   out: X (J), xbar (m)
+ *   operations: 205 (add 76, mul 78, div 8, sqrt 1, transcendental 4, compare 20, select 18) */
+#define HPA_ADB_F32_ACTUATOR_EXERGY_N_IN 5
+#define HPA_ADB_F32_ACTUATOR_EXERGY_N_OUT 2
+#define HPA_ADB_F32_ACTUATOR_EXERGY_N_WORK 37  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_ACTUATOR_EXERGY_IN_X 0
+#define HPA_ADB_F32_ACTUATOR_EXERGY_IN_P1 1
+#define HPA_ADB_F32_ACTUATOR_EXERGY_IN_T1 2
+#define HPA_ADB_F32_ACTUATOR_EXERGY_IN_P2 3
+#define HPA_ADB_F32_ACTUATOR_EXERGY_IN_T2 4
+#define HPA_ADB_F32_ACTUATOR_EXERGY_OUT_X 0
+#define HPA_ADB_F32_ACTUATOR_EXERGY_OUT_XBAR 1
+int hpa_adb_f32_actuator_exergy(const float *in, float *out);
+
+/* hpa_adb_f32_port_gains: air power per unit valve opening into W_act (gamma1) and W_e (gamma3), 5/3 valve. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
+ *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N), u (m^2)
+ *   out: gamma1 (W/m^2), gamma3 (W/m^2)
+ *   operations: 990 (add 228, mul 254, div 102, sqrt 4, transcendental 82, compare 188, select 132) */
+#define HPA_ADB_F32_PORT_GAINS_N_IN 5
+#define HPA_ADB_F32_PORT_GAINS_N_OUT 2
+#define HPA_ADB_F32_PORT_GAINS_N_WORK 45  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_PORT_GAINS_IN_X 0
+#define HPA_ADB_F32_PORT_GAINS_IN_P1 1
+#define HPA_ADB_F32_PORT_GAINS_IN_P2 2
+#define HPA_ADB_F32_PORT_GAINS_IN_FAD 3
+#define HPA_ADB_F32_PORT_GAINS_IN_U 4
+#define HPA_ADB_F32_PORT_GAINS_OUT_GAMMA1 0
+#define HPA_ADB_F32_PORT_GAINS_OUT_GAMMA3 1
+int hpa_adb_f32_port_gains(const float *in, float *out);
+
+/* hpa_adb_f32_energy_rates: rates of W_act and W_e from the chamber inflows and the piston velocity. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
+ *   in:  x (m), xdot (m/s), P1 (Pa), P2 (Pa), Fad (N), Fad_dot (N/s), mdot1 (kg/s), mdot2 (kg/s)
+ *   out: W_dot (W), We_dot (W)
+ *   operations: 875 (add 210, mul 245, div 90, sqrt 2, transcendental 76, compare 152, select 100) */
+#define HPA_ADB_F32_ENERGY_RATES_N_IN 8
+#define HPA_ADB_F32_ENERGY_RATES_N_OUT 2
+#define HPA_ADB_F32_ENERGY_RATES_N_WORK 35  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_ENERGY_RATES_IN_X 0
+#define HPA_ADB_F32_ENERGY_RATES_IN_XDOT 1
+#define HPA_ADB_F32_ENERGY_RATES_IN_P1 2
+#define HPA_ADB_F32_ENERGY_RATES_IN_P2 3
+#define HPA_ADB_F32_ENERGY_RATES_IN_FAD 4
+#define HPA_ADB_F32_ENERGY_RATES_IN_FAD_DOT 5
+#define HPA_ADB_F32_ENERGY_RATES_IN_MDOT1 6
+#define HPA_ADB_F32_ENERGY_RATES_IN_MDOT2 7
+#define HPA_ADB_F32_ENERGY_RATES_OUT_W_DOT 0
+#define HPA_ADB_F32_ENERGY_RATES_OUT_WE_DOT 1
+int hpa_adb_f32_energy_rates(const float *in, float *out);
+
 /* hpa_adb_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
  *   in:  meas[5] (mixed), params[13] (mixed)
  *   out: state[11] (mixed)
- *   operations: 533 (add 131, mul 145, div 47, sqrt 1, transcendental 38, compare 102, select 69) */
+ *   operations: 389 (add 98, mul 106, div 32, sqrt 1, transcendental 26, compare 75, select 51) */
 #define HPA_ADB_F32_CONTROLLER_INIT_N_IN 18
 #define HPA_ADB_F32_CONTROLLER_INIT_N_OUT 11
 #define HPA_ADB_F32_CONTROLLER_INIT_N_WORK 29  /* scalar temporaries on the stack */
@@ -124,7 +267,7 @@ int hpa_adb_f32_controller_init(const float *in, float *out);
 /* hpa_adb_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[13] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed)
- *   operations: 1740 (add 446, mul 458, div 130, sqrt 8, transcendental 97, compare 338, select 263) */
+ *   operations: 1452 (add 380, mul 380, div 100, sqrt 8, transcendental 73, compare 284, select 227) */
 #define HPA_ADB_F32_CONTROLLER_STEP_N_IN 29
 #define HPA_ADB_F32_CONTROLLER_STEP_N_OUT 34
 #define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 136  /* scalar temporaries on the stack */
@@ -211,6 +354,121 @@ int hpa_adb_f32_controller_step(const float *in, float *out);
 #define HPA_ADB_F32_DESIGN_FLOWS_OUT_MDOT1 0
 #define HPA_ADB_F32_DESIGN_FLOWS_OUT_MDOT2 1
 int hpa_adb_f32_design_flows(const float *in, float *out);
+
+/* hpa_adb_f32_plant_step: truth plant of the rig: 20 fixed RK4 sub-steps of dt/20 with energy accumulators. [R] tests/test_plant.py
+ *   in:  state[13] (mixed), u_cmd (m^2), env[2] (mixed), params[16] (mixed)
+ *   out: next_state[13] (mixed), y[9] (mixed)
+ *   operations: 18555 (add 6153, mul 5576, div 1045, sqrt 321, transcendental 563, compare 2815, select 2082) */
+#define HPA_ADB_F32_PLANT_STEP_N_IN 32
+#define HPA_ADB_F32_PLANT_STEP_N_OUT 22
+#define HPA_ADB_F32_PLANT_STEP_N_WORK 803  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE 0
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_X 0
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_XDOT 1
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_M1 2
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_T1 3
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_M2 4
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_T2 5
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_U_VALVE 6
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_W_H 7
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_W_ENV 8
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_W_STOP 9
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_D_FRIC 10
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_Q_WALL 11
+#define HPA_ADB_F32_PLANT_STEP_IN_STATE_H_IN 12
+#define HPA_ADB_F32_PLANT_STEP_IN_U_CMD 13
+#define HPA_ADB_F32_PLANT_STEP_IN_ENV 14
+#define HPA_ADB_F32_PLANT_STEP_IN_ENV_X_H 14
+#define HPA_ADB_F32_PLANT_STEP_IN_ENV_F_EXT 15
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS 16
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_DT 16
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_B_VISC 17
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_F_COULOMB 18
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_V_COULOMB 19
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_H_WALL 20
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_K_STOP 21
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_B_STOP 22
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_TAU_VALVE 23
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_DM 24
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_DPS 25
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_R_LAM 26
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_K_H 27
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_B_H 28
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_X_WALL 29
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_K_WALL 30
+#define HPA_ADB_F32_PLANT_STEP_IN_PARAMS_B_WALL 31
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE 0
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_X 0
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_XDOT 1
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_M1 2
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_T1 3
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_M2 4
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_T2 5
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_U_VALVE 6
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_W_H 7
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_W_ENV 8
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_W_STOP 9
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_D_FRIC 10
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_Q_WALL 11
+#define HPA_ADB_F32_PLANT_STEP_OUT_NEXT_STATE_H_IN 12
+#define HPA_ADB_F32_PLANT_STEP_OUT_Y 13
+#define HPA_ADB_F32_PLANT_STEP_OUT_Y_X 13
+#define HPA_ADB_F32_PLANT_STEP_OUT_Y_XDOT 14
+#define HPA_ADB_F32_PLANT_STEP_OUT_Y_P1 15
+#define HPA_ADB_F32_PLANT_STEP_OUT_Y_P2 16
+#define HPA_ADB_F32_PLANT_STEP_OUT_Y_FH 17
+#define HPA_ADB_F32_PLANT_STEP_OUT_Y_FE 18
+#define HPA_ADB_F32_PLANT_STEP_OUT_Y_FA 19
+#define HPA_ADB_F32_PLANT_STEP_OUT_Y_T1 20
+#define HPA_ADB_F32_PLANT_STEP_OUT_Y_T2 21
+int hpa_adb_f32_plant_step(const float *in, float *out);
+
+/* hpa_adb_f32_plant_init: plant state at rest in force balance: valve closed, accumulators zero, P1 from the balance. [R] tests/test_plant.py::test_init_state_is_in_force_balance
+ *   in:  x (m), xdot (m/s), P2 (Pa), T (K), env[2] (mixed), params[16] (mixed)
+ *   out: state[13] (mixed)
+ *   operations: 69 (add 22, mul 22, div 8, transcendental 1, compare 13, select 3) */
+#define HPA_ADB_F32_PLANT_INIT_N_IN 22
+#define HPA_ADB_F32_PLANT_INIT_N_OUT 13
+#define HPA_ADB_F32_PLANT_INIT_N_WORK 16  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_PLANT_INIT_IN_X 0
+#define HPA_ADB_F32_PLANT_INIT_IN_XDOT 1
+#define HPA_ADB_F32_PLANT_INIT_IN_P2 2
+#define HPA_ADB_F32_PLANT_INIT_IN_T 3
+#define HPA_ADB_F32_PLANT_INIT_IN_ENV 4
+#define HPA_ADB_F32_PLANT_INIT_IN_ENV_X_H 4
+#define HPA_ADB_F32_PLANT_INIT_IN_ENV_F_EXT 5
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS 6
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_DT 6
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_B_VISC 7
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_F_COULOMB 8
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_V_COULOMB 9
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_H_WALL 10
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_K_STOP 11
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_B_STOP 12
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_TAU_VALVE 13
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_DM 14
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_DPS 15
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_R_LAM 16
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_K_H 17
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_B_H 18
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_X_WALL 19
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_K_WALL 20
+#define HPA_ADB_F32_PLANT_INIT_IN_PARAMS_B_WALL 21
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE 0
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_X 0
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_XDOT 1
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_M1 2
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_T1 3
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_M2 4
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_T2 5
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_U_VALVE 6
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_W_H 7
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_W_ENV 8
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_W_STOP 9
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_D_FRIC 10
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_Q_WALL 11
+#define HPA_ADB_F32_PLANT_INIT_OUT_STATE_H_IN 12
+int hpa_adb_f32_plant_init(const float *in, float *out);
 
 #ifdef __cplusplus
 }
