@@ -119,7 +119,37 @@ def _offsets(sizes: list[int]) -> list[int]:
     return out
 
 
-def emit_function(f: ca.Function, c_name: str, flavour: Flavour, comment: str) -> EmittedFunction:
+def emit_repeated(f: ca.Function, c_name: str, flavour: Flavour, comment: str, repeat: int) -> EmittedFunction:
+    """C that applies ``f`` ``repeat`` times, feeding its first output back into its first input.
+
+    For fixed-step integrators: one sub-step is emitted once (``static``) and called in a loop,
+    instead of unrolling ``repeat`` copies. The other inputs are held; the outputs are those of
+    the last application."""
+    carry = f.nnz_in(0)
+    if f.nnz_out(0) != carry:
+        raise ValueError(f"{f.name()}: first output must have the size of the first input to repeat")
+    once = emit_function(f, c_name + "_once", flavour, f"/* one of the {repeat} applications in {c_name} */",
+                         storage="static ")
+    real = flavour.real
+    n_in = sum(f.nnz_in(i) for i in range(f.n_in()))
+    n_out = sum(f.nnz_out(i) for i in range(f.n_out()))
+    body = (
+        f"{once.body}\n{comment}\n"
+        f"int {c_name}(const {real} *in, {real} *out)\n{{\n"
+        f"  {real} arg[{n_in}];\n  int i, k;\n"
+        f"  for (i = 0; i < {n_in}; ++i) arg[i] = in[i];\n"
+        f"  for (k = 0; k < {repeat}; ++k) {{\n"
+        f"    {c_name}_once(arg, out);\n"
+        f"    for (i = 0; i < {carry}; ++i) arg[i] = out[i];\n"
+        f"  }}\n  return 0;\n}}\n"
+    )
+    ops = {k: v * repeat for k, v in once.operations.items()}
+    del n_out
+    return EmittedFunction(c_name, body, ops, once.n_work + n_in)
+
+
+def emit_function(f: ca.Function, c_name: str, flavour: Flavour, comment: str,
+                  storage: str = "") -> EmittedFunction:
     """Straight-line C for the SX function ``f`` (dense inputs and outputs)."""
     for i in range(f.n_in()):
         if not f.sparsity_in(i).is_dense():
@@ -161,7 +191,7 @@ def emit_function(f: ca.Function, c_name: str, flavour: Flavour, comment: str) -
         decl = "\n".join(decl_lines) + "\n"
     body = (
         f"{comment}\n"
-        f"int {c_name}(const {real} *in, {real} *out)\n{{\n"
+        f"{storage}int {c_name}(const {real} *in, {real} *out)\n{{\n"
         f"{decl}  (void)in;\n" + "\n".join(lines) + "\n  return 0;\n}\n"
     )
     return EmittedFunction(c_name, body, operation_count(f), len(used))

@@ -22,7 +22,7 @@ import sympy as sp
 
 from . import __version__
 from .catalog import functions_for
-from .emit_c import BANNER_RULE, FLAVOURS, Flavour, emit_function, operation_count
+from .emit_c import BANNER_RULE, FLAVOURS, Flavour, emit_function, emit_repeated, operation_count
 from .modelfile import Model, load_model
 
 DERIVE_DIR = Path(__file__).resolve().parent
@@ -90,61 +90,88 @@ def _port_comment(ports) -> str:
     return ", ".join(f"{p.name}[{p.size}] ({p.unit})" if p.size > 1 else f"{p.name} ({p.unit})" for p in ports)
 
 
+def _header_lines(spec, c_name: str, real: str, comment: str, n_work: int) -> str:
+    macro = c_name.upper()
+    n_in = sum(p.size for p in spec.inputs)
+    n_out = sum(p.size for p in spec.outputs)
+    lines = [comment,
+             f"#define {macro}_N_IN {n_in}",
+             f"#define {macro}_N_OUT {n_out}",
+             f"#define {macro}_N_WORK {n_work}  /* scalar temporaries on the stack */"]
+    for kind, ports in (("IN", spec.inputs), ("OUT", spec.outputs)):
+        off = 0
+        for p in ports:
+            lines.append(f"#define {macro}_{kind}_{p.name.upper()} {off}")
+            for k, element in enumerate(p.elements):
+                lines.append(f"#define {macro}_{kind}_{p.name.upper()}_{element.upper()} {off + k}")
+            off += p.size
+    lines.append(f"int {c_name}(const {real} *in, {real} *out);")
+    return "\n".join(lines)
+
+
+def _ports_json(ports) -> list[dict]:
+    out, offset = [], 0
+    for p in ports:
+        out.append(p.as_json(offset))
+        offset += p.size
+    return out
+
+
+def translation_units(model: Model, specs) -> list[tuple[str, Flavour, list]]:
+    """``(file base, flavour, specs)``: embedded functions in both flavours, host-only ones in
+    ``<model>_sim`` (double), so a firmware build never carries a plant model."""
+    embedded = [s for s in specs if not s.host_only]
+    host = [s for s in specs if s.host_only]
+    units = [(f"{model.name}{fl.suffix}", fl, embedded) for fl in FLAVOURS]
+    if host:
+        units.append((f"{model.name}_sim", FLAVOURS[0], host))
+    return units
+
+
 def render(model: Model) -> dict[str, bytes]:
     """All files of ``generated/<model>/`` as bytes, keyed by file name."""
     ghash = generator_hash()
     specs = functions_for(model)
-    functions = [(spec, spec.casadi_function()) for spec in specs]
+    built = {spec.name: spec.casadi_function() for spec in specs}
     files: dict[str, bytes] = {}
-    manifest_functions = []
-    for flavour in FLAVOURS:
-        base = f"{model.name}{flavour.suffix}"
+    entries: dict[str, dict] = {}
+    sources: dict[str, list[str]] = {}
+    for base, flavour, unit_specs in translation_units(model, specs):
         guard = f"PNEUPASS_{base.upper()}_H"
         bodies, counts, header_parts = [], [], []
-        for spec, f in functions:
+        for spec in unit_specs:
+            f = built[spec.name]
             c_name = f"{base}_{spec.name}"
             ops = operation_count(f)
+            if spec.repeat > 1:
+                ops = {k: v * spec.repeat for k, v in ops.items()}
             ops_comment = ", ".join(f"{k} {v}" for k, v in ops.items() if v and k != "total")
+            repeat_note = f" ({spec.repeat} steps of {ops['total'] // spec.repeat})" if spec.repeat > 1 else ""
             comment = (f"/* {c_name}: {spec.doc}. {spec.source}\n"
                        f" *   in:  {_port_comment(spec.inputs)}\n"
                        f" *   out: {_port_comment(spec.outputs)}\n"
-                       f" *   operations: {ops['total']} ({ops_comment}) */")
-            emitted = emit_function(f, c_name, flavour, comment)
+                       f" *   operations: {ops['total']}{repeat_note} ({ops_comment}) */")
+            if spec.repeat > 1:
+                emitted = emit_repeated(f, c_name, flavour, comment, spec.repeat)
+            else:
+                emitted = emit_function(f, c_name, flavour, comment)
             bodies.append(emitted.body)
             counts.append((spec.name, ops["total"]))
-            macro = c_name.upper()
-            n_in = sum(p.size for p in spec.inputs)
-            n_out = sum(p.size for p in spec.outputs)
-            lines = [comment,
-                     f"#define {macro}_N_IN {n_in}",
-                     f"#define {macro}_N_OUT {n_out}",
-                     f"#define {macro}_N_WORK {emitted.n_work}  /* scalar temporaries on the stack */"]
-            for kind, ports in (("IN", spec.inputs), ("OUT", spec.outputs)):
-                off = 0
-                for p in ports:
-                    lines.append(f"#define {macro}_{kind}_{p.name.upper()} {off}")
-                    for k, element in enumerate(p.elements):
-                        lines.append(f"#define {macro}_{kind}_{p.name.upper()}_{element.upper()} {off + k}")
-                    off += p.size
-            lines.append(f"int {c_name}(const {flavour.real} *in, {flavour.real} *out);")
-            header_parts.append("\n".join(lines))
-            if flavour is FLAVOURS[0]:
-                manifest_functions.append({
-                    "name": spec.name, "doc": spec.doc, "source": spec.source,
-                    "inputs": [], "outputs": [], "n_in": n_in, "n_out": n_out,
-                    "n_work": emitted.n_work, "operations": ops,
-                })
-                o = 0
-                for p in spec.inputs:
-                    manifest_functions[-1]["inputs"].append(p.as_json(o))
-                    o += p.size
-                o = 0
-                for p in spec.outputs:
-                    manifest_functions[-1]["outputs"].append(p.as_json(o))
-                    o += p.size
-        c_text = (_banner(model, flavour, ghash, counts, "C source")
+            header_parts.append(_header_lines(spec, c_name, flavour.real, comment, emitted.n_work))
+            entry = entries.setdefault(spec.name, {
+                "name": spec.name, "doc": spec.doc, "source": spec.source,
+                "inputs": _ports_json(spec.inputs), "outputs": _ports_json(spec.outputs),
+                "n_in": sum(p.size for p in spec.inputs), "n_out": sum(p.size for p in spec.outputs),
+                "n_work": emitted.n_work, "operations": ops, "repeat": spec.repeat, "emitted_in": {},
+            })
+            entry["emitted_in"][flavour.real] = {"file": f"{base}.c", "symbol": c_name}
+            unit_files = sources.setdefault(flavour.real, [])
+            if f"{base}.c" not in unit_files:
+                unit_files.append(f"{base}.c")
+        what = "simulation-only C" if base.endswith("_sim") else "C"
+        c_text = (_banner(model, flavour, ghash, counts, f"{what} source")
                   + f'#include <math.h>\n#include "{base}.h"\n\n' + "\n".join(bodies))
-        h_text = (_banner(model, flavour, ghash, counts, "C header")
+        h_text = (_banner(model, flavour, ghash, counts, f"{what} header")
                   + f"#ifndef {guard}\n#define {guard}\n\n#ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n"
                   + f'#define {base.upper()}_MODEL_HASH "{model.hash}"\n\n'
                   + "\n\n".join(header_parts)
@@ -160,10 +187,13 @@ def render(model: Model) -> dict[str, bytes]:
         "sympy": sp.__version__,
         "casadi": ca.__version__,
         "design_process": model.design_process,
+        # the embedded translation units (what a firmware compiles), by flavour
         "flavours": {fl.real: {"c": f"{model.name}{fl.suffix}.c", "h": f"{model.name}{fl.suffix}.h",
                                "prefix": f"{model.name}{fl.suffix}_"} for fl in FLAVOURS},
+        # every source the host runtime compiles, by flavour (adds <model>_sim.c to double)
+        "sources": sources,
         "files": {name: hashlib.sha256(data).hexdigest() for name, data in sorted(files.items())},
-        "functions": manifest_functions,
+        "functions": list(entries.values()),
     }
     files["manifest.json"] = (json.dumps(manifest, indent=2, sort_keys=False) + "\n").encode()
     return files

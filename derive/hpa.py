@@ -63,6 +63,10 @@ BAD_MEASUREMENT, SATURATED, BOUND_LIMITED, DECOUPLED, INFEASIBLE, TANK_FULL = 1,
 STATUS_BITS = {"bad_measurement": BAD_MEASUREMENT, "saturated": SATURATED, "bound_limited": BOUND_LIMITED,
                "decoupled": DECOUPLED, "infeasible": INFEASIBLE, "tank_full": TANK_FULL}
 
+# Newton steps of the adiabatic root inside the controller: 5 reach 3e-17 m over the controller's
+# envelope (0.8-6.5 bar, |Fad| <= 600 N, 5 % beyond either end of the stroke), where the general
+# solver's default is sized for near-vacuum chambers; tests/test_hpa.py::test_controller_root_*.
+ROOT_ITERATIONS = 5
 GAM_FLOOR = 1e-9  # kg/(m^3 s) per m^2 of opening: far below any real Gam (~1e2), only guards 0
 BIG = 1e30
 
@@ -101,7 +105,8 @@ class Design:
 
     def offset(self, x, P1, P2, G):
         """``delta = x_d - x`` where the actuator with its current masses gives ``Po Ap + F = G``."""
-        return equilibrium.equilibrium_offset(x, P1, P2, G, self.cyl, self.process, self.gas)
+        return equilibrium.equilibrium_offset(x, P1, P2, G, self.cyl, self.process, self.gas,
+                                              iterations=ROOT_ITERATIONS)
 
     def path_fluxes(self, P1, P2, T1, T2, opening_sign_positive):
         """``(Psi1, Psi2)`` of the paths the 5/3 valve connects, >= 0 for normal pressures.

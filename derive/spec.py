@@ -52,6 +52,11 @@ class FunctionSpec:
     symbols: Mapping[str, sp.Basic] | None = None
     # CasADi route: input name -> SX column -> output name -> SX column
     casadi_outputs: Callable[[dict[str, ca.SX]], dict[str, ca.SX]] | None = None
+    # > 1: the built function is one step; the C applies it `repeat` times, its first output
+    # (same size as the first input) fed back as the first input (fixed-step integrators)
+    repeat: int = 1
+    # simulation-only functions (plant models): double flavour, in <model>_sim.c, not for firmware
+    host_only: bool = False
     _function: ca.Function | None = field(default=None, repr=False)
 
     def casadi_function(self) -> ca.Function:

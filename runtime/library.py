@@ -67,7 +67,7 @@ class BoundCall:
 class CFunction:
     """One generated function: named inputs in, dict of named outputs out."""
 
-    def __init__(self, model: str, info: dict, lib: ctypes.CDLL, prefix: str, flavour: str):
+    def __init__(self, model: str, info: dict, lib: ctypes.CDLL, flavour: str):
         self.model = model
         self.name = info["name"]
         self.doc = info["doc"]
@@ -78,7 +78,7 @@ class CFunction:
         self.output_ports = [_port(p) for p in info["outputs"]]
         self.n_in = info["n_in"]
         self.n_out = info["n_out"]
-        cfunc = getattr(lib, prefix + self.name)
+        cfunc = getattr(lib, info["emitted_in"][flavour]["symbol"])
         cfunc.restype = ctypes.c_int
         cfunc.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
         self._cfunc = cfunc
@@ -151,11 +151,12 @@ class CompiledModel:
         self.name = name
         self.folder = folder
         self.manifest = json.loads(manifest_path.read_text())
-        files = self.manifest["flavours"][flavour]
-        self.library_path = compile_shared([folder / files["c"]], [folder], name=f"{name}{'' if flavour == 'double' else '_f32'}")
+        sources = [folder / f for f in self.manifest["sources"][flavour]]
+        self.library_path = compile_shared(sources, [folder], name=f"{name}{'' if flavour == 'double' else '_f32'}")
         self._lib = ctypes.CDLL(str(self.library_path))
-        self.functions = {info["name"]: CFunction(name, info, self._lib, files["prefix"], flavour)
-                          for info in self.manifest["functions"]}
+        # a flavour has the functions emitted in it (simulation-only ones are double only)
+        self.functions = {info["name"]: CFunction(name, info, self._lib, flavour)
+                          for info in self.manifest["functions"] if flavour in info["emitted_in"]}
 
     def __getitem__(self, fname: str) -> CFunction:
         try:

@@ -50,9 +50,10 @@ def test_every_file_has_the_banner_and_model_hash(model_name):
         assert f["operations"]["total"] > 0
 
 
-def _tolerance_floor(values, rel):
-    """Conditioning floor: rel times 1e-3 of the output's largest magnitude over the sample."""
-    return rel * 1e-3 * np.max(np.abs(values))
+def _tolerance_floor(values, rel, fraction=1e-3):
+    """Conditioning floor for outputs that pass through zero: ``rel`` times ``fraction`` of the
+    output's largest magnitude over the sample."""
+    return rel * fraction * np.max(np.abs(values))
 
 
 def test_c_matches_sympy_reference_on_the_envelope(model, specs, compiled):
@@ -74,7 +75,8 @@ def test_c_matches_sympy_reference_on_the_envelope(model, specs, compiled):
 
 
 def test_float32_stays_inside_its_budget(model, specs, compiled, compiled_f32):
-    """Budget: 2e-5 relative, with the same conditioning floor (float eps is 6e-8).
+    """Budget: 2e-5 relative to the larger of the value and 1 % of the output's range (float eps is
+    6e-8); rates that are sums of cancelling port powers (energy_rates) need the 1 % floor.
 
     Both builds get the same float-representable inputs: rounding an input to float is the sensor's
     resolution, not the build's error (near Pd = Pu it alone changes the flow by 1e-4).
@@ -88,7 +90,7 @@ def test_float32_stays_inside_its_budget(model, specs, compiled, compiled_f32):
         f = compiled_f32[spec.name].evaluate_many(**points)
         for p in spec.outputs:
             err = np.abs(f[p.name] - d[p.name])
-            tol = 2e-5 * np.abs(d[p.name]) + _tolerance_floor(d[p.name], 2e-5)
+            tol = 2e-5 * np.abs(d[p.name]) + _tolerance_floor(d[p.name], 2e-5, fraction=1e-2)
             assert np.all(err <= tol), (spec.name, p.name, float(np.max(err / np.maximum(tol, 1e-300))))
 
 

@@ -73,7 +73,7 @@ def test_a_bad_model_writes_nothing(tmp_path):
 def test_manifest_lists_functions_with_units_shapes_and_file_hashes(model_name):
     manifest = json.loads((ROOT / "generated" / model_name / "manifest.json").read_text())
     assert manifest["model_hash"] == load_model(ROOT / "models" / f"{model_name}.toml").hash
-    assert set(manifest["files"]) == {f"{model_name}.c", f"{model_name}.h", f"{model_name}_f32.c", f"{model_name}_f32.h"}
+    assert {f"{model_name}.c", f"{model_name}.h", f"{model_name}_f32.c", f"{model_name}_f32.h"} <= set(manifest["files"])
     names = [f["name"] for f in manifest["functions"]]
     for required in ("valve_flow", "valve_flows", "actuator_force", "chamber_pressure_rate"):
         assert required in names

@@ -158,3 +158,28 @@ def test_float32_controller_matches_double_at_unsaturated_points(model, compiled
     err = np.max(np.abs(F - D), axis=0) / np.where(scale > 0, scale, 1.0)
     worst = int(np.argmax(err))
     assert err[worst] <= 1e-4, (names[worst], float(err[worst]))
+
+
+def test_controller_root_satisfies_the_force_balance_on_the_controller_envelope(model, compiled):
+    """The offset delta in the C (5 Newton steps when adiabatic) puts the actuator at Fad."""
+    d = _design(model)
+    rng = np.random.default_rng(33)
+    step = compiled.controller_step.bind()
+    step.inputs["params"][:] = _vec(DEFAULT_GAINS, PARAM_NAMES)
+    worst = 0.0
+    for _ in range(3000):
+        state, meas = _random_point(rng, d, DEFAULT_GAINS)
+        meas.update(x=rng.uniform(-0.05, 1.05) * d.stroke, P1=rng.uniform(0.8e5, 6.5e5), P2=rng.uniform(0.8e5, 6.5e5))
+        state["xv"] = meas["x"] + rng.uniform(-0.03, 0.03)  # |Fad| up to several hundred N
+        step.inputs["state"][:] = _vec(state, STATE)
+        step.inputs["meas"][:] = _vec(meas, MEASUREMENTS)
+        out = step()
+        diag = dict(zip(DIAGNOSTICS, out[1 + len(STATE):]))
+        if abs(diag["Fad"]) > 600:
+            continue
+        y1, y2 = d.L1o + meas["x"], d.L2o - meas["x"]
+        delta = diag["delta"]
+        a, b = meas["P1"] * d.A1, meas["P2"] * d.A2
+        force = a * (1 + delta / y1) ** -d.n - b * (1 - delta / y2) ** -d.n - d.Po * d.Ap
+        worst = max(worst, abs(force - diag["Fad"]) / (a + b))
+    assert worst < 1e-12, worst
