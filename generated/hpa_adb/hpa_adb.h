@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     3f1047fa48513a4c155343702a32ebe72350045052360dc0ac594bae32928daf
- * generator hash: b297761e2b9ec88db8d80bdd425ae8816f99baf2255f9bc8824d0656d1e31f43
+ * generator hash: 49eea547fb595d4ae504e4addbf649e6d1725e00de9a3c97b14b3d4983acc9d3
  * Arithmetic operations per function:
  *   valve_flow                       39
  *   valve_flows                     132

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     7123bd974fdadc2fc7fc44abc9899dd7d0e0be1beb0d5824ad87ce9c44d87cf0
- * generator hash: b297761e2b9ec88db8d80bdd425ae8816f99baf2255f9bc8824d0656d1e31f43
+ * generator hash: 49eea547fb595d4ae504e4addbf649e6d1725e00de9a3c97b14b3d4983acc9d3
  * Arithmetic operations per function:
  *   valve_flow                       39
  *   valve_flows                     132
