@@ -15,7 +15,7 @@
  *        S: R calls on every vector in one measurement, B: the same loop calling a no-op function;
  *        X: the slowest vector's R calls, Y: R no-op calls
  *   stack NAME bytes=D                              (deepest stack use of one call, callees included)
- *   error NAME max=HEX vector=K output=J            (max |y - ref| / max(|ref|, scale))
+ *   error NAME max=HEX vector=K output=J            (max |y - ref| / max(|ref|, floor))
  *   done failures=F
  * and exits with F, the number of cases whose error exceeds PNEUPASS_TOLERANCE (or is NaN).
  */
@@ -221,8 +221,11 @@ static int run_case(const struct pneupass_case *c)
     put_text("y ");
     put_decimal(k);
     for (j = 0u; j < c->n_out; ++j) {
-      float floor_ = magnitude(ref[j]) > c->scale[j] ? magnitude(ref[j]) : c->scale[j];
-      float error = magnitude(out[j] - ref[j]) / floor_;
+      float floor_ = c->floor[(uintptr_t)k * c->n_out + j];
+      float difference = magnitude(out[j] - ref[j]);
+      float error;
+      floor_ = magnitude(ref[j]) > floor_ ? magnitude(ref[j]) : floor_;
+      error = difference == 0.0f ? 0.0f : difference / floor_;
       put_text(" ");
       put_float_bits(out[j]);
       if (!(error <= worst)) {  /* also takes a NaN */

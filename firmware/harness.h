@@ -16,7 +16,7 @@ struct pneupass_case {
   unsigned n_vectors;
   const float *inputs;     /* n_vectors x n_in, row by row */
   const float *expected;   /* n_vectors x n_out: host double outputs rounded to float */
-  const float *scale;      /* n_out: error floor of each output (see docs/embedding.md) */
+  const float *floor;      /* n_vectors x n_out: error floor (float32 resolution / tolerance) */
   float *outputs;          /* n_vectors x n_out: written by the harness */
 };
 

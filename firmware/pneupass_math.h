@@ -25,14 +25,16 @@
 
 #include <math.h>
 
+/* Same choices as newlib's fminf/fmaxf, also for signed zeros: a NaN gives the other argument,
+ * otherwise `x < y ? x : y` (resp. `x > y`). */
 static inline float pneupass_fminf(float x, float y)
 {
-  return (y < x || x != x) ? y : x;
+  return (x < y || y != y) ? x : y;
 }
 
 static inline float pneupass_fmaxf(float x, float y)
 {
-  return (y > x || x != x) ? y : x;
+  return (x > y || y != y) ? x : y;
 }
 
 static inline float pneupass_fabsf(float x)

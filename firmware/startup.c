@@ -43,8 +43,8 @@ const uintptr_t vector_table[16] = {
 
 void Reset_Handler(void)
 {
-  uint32_t *src = &_sidata;
-  uint32_t *dst;
+  const uint32_t *src = &_sidata;
+  volatile uint32_t *dst;  /* volatile: keeps GCC from turning the loops into memcpy/memset calls */
 
   /* Full access to the FPU (coprocessors 10 and 11), then barriers so that the next instruction
    * sees it. No float instruction may run before this. */

@@ -17,16 +17,22 @@ Steps (each a function below):
    against the host double build, instructions per call, text and stack bytes; the object's
    undefined symbols; and the budgets of :data:`BUDGETS`, each with its limit and verdict.
 
-Error measure (per output ``j`` of a function, over its golden vectors ``k``)::
+Error measure (per output ``j`` of a function, per golden vector ``k``)::
 
-    err = max_k |y_kj - ref_kj| / max(|ref_kj|, s_j),   s_j = SCALE_FRACTION * max_k |ref_kj|
+    err_kj = |y_kj - ref_kj| / max(|ref_kj|, m_kj),      m_kj = res_kj / eps,   eps = 2^-23
+    res_kj = sum_i max(|f_j(x_k + step_i) - ref_kj|, |f_j(x_k - step_i) - ref_kj|)
 
-``ref`` is the double result *at the float32-rounded inputs*, so the measure sees the float32
-arithmetic, not the rounding of the inputs. ``s_j`` keeps the measure meaningful where an output
-passes through zero (a force at balanced pressures, a flow at equal pressures or zero opening):
-there the error is judged against ``SCALE_FRACTION`` of the output's largest magnitude over the
-envelope instead of against a vanishing value. docs/embedding.md states the envelope and the
-numbers.
+``ref`` is the host double build *at the float32-rounded inputs*, so the measure sees the float32
+arithmetic, not the rounding of the inputs. ``res_kj`` is the output's resolution under float32
+inputs: how far the exact (double) output moves when each input steps to its neighbouring float32
+value (``step_i``, the float32 spacing at input ``i``), summed over the inputs. Divided by the
+float32 spacing at 1 it is ``m_kj ~ sum_i |x_i df_j/dx_i|``: the magnitude of the terms the output is
+made of. Where the output is well conditioned ``m <= |ref|`` and ``err`` is the plain relative
+error. Where it passes through zero or is a small difference of large terms (a force at balanced
+pressures, a valve command near zero, a Newton offset near its reference) no float32 evaluation
+can be relatively accurate, and the error is relative to ``m`` instead (componentwise relative
+error against the condition magnitude). Each function's report also gives
+``resolution_steps = max |y - ref| / res``: the float32 error in units of the input resolution.
 """
 from __future__ import annotations
 
@@ -67,17 +73,22 @@ QEMU_TIMEOUT_S = 120.0
 
 N_VECTORS = 512  # golden vectors per function
 SEED = 20240605
-SCALE_FRACTION = 1e-2  # error floor s_j of an output, as a fraction of its largest |ref| (see module doc)
 TOLERANCE = 1e-4
+FLOAT32_EPS = 2.0 ** -23  # spacing of float32 numbers at 1
 
 BUDGETS = {
     "max_rel_error": TOLERANCE,  # every output of every function
-    "object_text_bytes": 16 * 1024,  # the model's generated object
+    # text of the generated code a controller firmware links (FIRMWARE_LINK_SET, or the whole
+    # object for a model without a controller); the whole object is reported beside it
+    "firmware_text_bytes": 16 * 1024,
     "stack_bytes": 1024,  # every function, -fstack-usage and measured on the target
     # instructions per call of the amplifier controller, by design process
     "controller_step_instructions": {"isothermal": 5000, "adiabatic": 10000},
 }
 CONTROLLER = "controller_step"
+# What a controller firmware calls from the generated object: with --gc-sections (and the
+# -ffunction-sections the object is built with) the other functions are not linked.
+FIRMWARE_LINK_SET = ("controller_init", CONTROLLER)
 
 
 class FirmwareError(RuntimeError):
@@ -136,6 +147,7 @@ P_RANGE = (1.02e5, 6.0e5)  # Pa, absolute
 T_RANGE = (250.0, 400.0)  # K
 F_RANGE = (-300.0, 300.0)  # N
 V_DOT_MAX = 1.0  # m/s, piston speed bound for velocities and volume rates
+F_DOT_MAX = 1.0e4  # N/s, force rates: +-300 N at about 5 Hz
 
 
 def _choked_flux_max(rig: Rig) -> float:
@@ -149,7 +161,7 @@ def envelope_range(name: str, unit: str, rig: Rig) -> tuple[float, float] | None
     """``(low, high)`` of a scalar input over the operating envelope, chosen by its unit.
 
     Pa: 1.02-6 bar; K: 250-400 K; m: the stroke [0, L]; m^2: valve opening [-u_max, u_max];
-    N: +-300 N; m/s: +-1 m/s; m^3: the chamber volumes over the stroke; m^3/s: +-A1 * 1 m/s;
+    N: +-300 N; N/s: +-1e4 N/s; m/s: +-1 m/s; m^3: the chamber volumes over the stroke; m^3/s: +-A1 * 1 m/s;
     kg/s: +-u_max * Psi_max; kg: the chamber masses over pressure, volume and temperature.
     ``None`` for a unit without a rule (such a function is skipped with a note).
     """
@@ -163,6 +175,8 @@ def envelope_range(name: str, unit: str, rig: Rig) -> tuple[float, float] | None
         return (-rig.u_max, rig.u_max)
     if unit == "N":
         return F_RANGE
+    if unit == "N/s":
+        return (-F_DOT_MAX, F_DOT_MAX)
     if unit == "m/s":
         return (-V_DOT_MAX, V_DOT_MAX)
     if unit == "m^3":
@@ -179,13 +193,111 @@ def envelope_range(name: str, unit: str, rig: Rig) -> tuple[float, float] | None
 
 ENVELOPE = {
     "Pa": "1.02e5-6e5", "K": "250-400", "m": "[0, stroke]", "m^2": "[-u_max, u_max]", "N": "+-300",
+    "N/s": "+-1e4",
     "m/s": "+-1", "m^3": "chamber volumes over the stroke", "m^3/s": "+-A1 * 1 m/s",
     "kg/s": "+-u_max * Psi_max", "kg": "chamber masses over P, V, T",
 }
 
 
-def golden_inputs(function: dict, rig: Rig, n: int = N_VECTORS, seed: int = SEED) -> np.ndarray:
+# Closed loop the vector-input (controller) functions are replayed from: the truth plant with a
+# person whose intent moves sinusoidally across a wall, so the log holds free motion and contact.
+LOOP_SECONDS = 4.0
+LOOP_INTENT = {"centre": 0.05, "amplitude": 0.03, "hz": 0.7}  # m, m, Hz: x_h(t) of the person
+LOOP_PLANT = {"x_wall": 0.07, "k_wall": 5.0e4, "b_wall": 50.0}  # wall inside the intent's reach
+LOOP_START = {"x": 0.03, "xdot": 0.0, "P2": 3.0e5}  # plant_init, at the ambient temperature
+
+
+def closed_loop_log(model: str, generated_dir: Path = GENERATED_DIR,
+                    seconds: float = LOOP_SECONDS) -> dict[str, np.ndarray] | None:
+    """Every input the controller saw in a closed loop on the truth plant, one row per control step.
+
+    Runs the host double build (``runtime.load``): ``plant_init``, then per step the plant's
+    outputs ``x, xdot, P1, P2, Fh`` as the measurement, ``controller_step`` with its default
+    parameters, ``plant_step`` with the command. Returns ``{"state", "meas", "params"}`` arrays
+    (the controller's input ports by name), or ``None`` when the model lacks any of the four
+    functions. The scenario is :data:`LOOP_INTENT` against the wall :data:`LOOP_PLANT`.
+    """
+    from .library import load
+
+    names = {f["name"]: f for f in _manifest(model, generated_dir)["functions"]}
+    needed = ("plant_init", "plant_step", "controller_init", CONTROLLER)
+    if not all(n in names for n in needed):
+        return None
+    m = load(model, "double", generated_dir)
+
+    def defaults(fn, port):
+        return np.array(next(p for p in names[fn]["inputs"] if p["name"] == port)["defaults"], dtype=float)
+
+    def element(fn, port, name):
+        ports = names[fn]["inputs"] + names[fn]["outputs"]
+        return next(p for p in ports if p["name"] == port)["elements"].index(name)
+
+    plant_params = defaults("plant_step", "params")
+    for key, value in LOOP_PLANT.items():
+        plant_params[element("plant_step", "params", key)] = value
+    ctrl_params = defaults(CONTROLLER, "params")
+    dt = ctrl_params[element(CONTROLLER, "params", "dt")]
+    plant_params[element("plant_step", "params", "dt")] = dt
+    rest = plant_params.copy()
+    rest[element("plant_step", "params", "dt")] = 0.0  # dt = 0: the outputs of the given state
+    meas_names = next(p for p in names[CONTROLLER]["inputs"] if p["name"] == "meas")["elements"]
+    y_index = [element("plant_step", "y", n) for n in meas_names]
+
+    def intent(t):
+        return LOOP_INTENT["centre"] + LOOP_INTENT["amplitude"] * math.sin(2 * math.pi * LOOP_INTENT["hz"] * t)
+
+    plant = m["plant_step"].bind()
+    ctrl = m[CONTROLLER].bind()
+    env = np.array([intent(0.0), 0.0])
+    state = m["plant_init"](**LOOP_START, T=293.15, env=env, params=plant_params)["state"]
+    y = m["plant_step"](state=state, u_cmd=0.0, env=env, params=rest)["y"]
+    c_state = m["controller_init"](meas=y[y_index], params=ctrl_params)["state"]
+    log = {"state": [], "meas": [], "params": []}
+    for k in range(int(round(seconds / dt))):
+        meas = y[y_index]
+        for key, v in (("state", c_state), ("meas", meas), ("params", ctrl_params)):
+            log[key].append(np.array(v, dtype=float))
+        ctrl.inputs["state"][:], ctrl.inputs["meas"][:], ctrl.inputs["params"][:] = c_state, meas, ctrl_params
+        ctrl()
+        u = float(ctrl.outputs["u"][0])
+        c_state = ctrl.outputs["next_state"].copy()
+        plant.inputs["state"][:], plant.inputs["u_cmd"][:] = state, u
+        plant.inputs["env"][:], plant.inputs["params"][:] = [intent((k + 1) * dt), 0.0], plant_params
+        plant()
+        state, y = plant.outputs["next_state"].copy(), plant.outputs["y"].copy()
+        if not (np.all(np.isfinite(state)) and np.all(np.isfinite(c_state))):
+            raise FirmwareError(f"{model}: closed loop not finite at step {k}")
+    return {k: np.array(v) for k, v in log.items()}
+
+
+def trajectory_inputs(function: dict, log: dict[str, np.ndarray] | None, n: int = N_VECTORS) -> np.ndarray:
+    """``n`` rows of a closed-loop log, evenly spaced, as the inputs of ``function`` (float32 values).
+
+    Each input port is taken from the log column of the same name, or from the port's defaults.
+    Raises :class:`ValueError` naming a port that neither provides.
+    """
+    rows = None if log is None else next(iter(log.values())).shape[0]
+    take = None if rows is None else np.linspace(0, rows - 1, min(n, rows)).round().astype(int)
+    columns = []
+    for p in function["inputs"]:
+        size = p["shape"][0]
+        if log is not None and p["name"] in log and log[p["name"]].shape[1] == size:
+            columns.append(log[p["name"]][take])
+        elif "defaults" in p and take is not None:
+            columns.append(np.tile(np.asarray(p["defaults"], dtype=float), (take.size, 1)))
+        else:
+            why = "no closed-loop log for this model" if log is None else "the closed-loop log has no such column"
+            raise ValueError(f"input '{p['name']}' is a vector of {size} ({p['unit']}): its golden values "
+                             f"come from a closed-loop trajectory, and {why}")
+    return np.hstack(columns).astype(np.float32).astype(np.float64)
+
+
+def golden_inputs(function: dict, rig: Rig, n: int = N_VECTORS, seed: int = SEED,
+                  log: dict[str, np.ndarray] | None = None) -> np.ndarray:
     """``n`` input vectors (float32-representable doubles, shape ``(n, n_in)``) over the envelope.
+
+    A function with a vector input (a controller) is replayed from the closed-loop ``log``
+    (:func:`trajectory_inputs`). For scalar inputs:
 
     Half are uniform in the box of :func:`envelope_range`; the rest are the places where outputs
     are ill-conditioned or change branch: every corner of the box (as many as fit), signed inputs
@@ -194,11 +306,10 @@ def golden_inputs(function: dict, rig: Rig, n: int = N_VECTORS, seed: int = SEED
     Raises :class:`ValueError` naming an input that is a vector or has no envelope rule.
     """
     ports = function["inputs"]
+    if any(p["shape"][0] != 1 for p in ports):
+        return trajectory_inputs(function, log, n)
     ranges = []
     for p in ports:
-        if p["shape"][0] != 1:
-            raise ValueError(f"input '{p['name']}' is a vector of {p['shape'][0]} ({p['unit']}): "
-                             "its golden values need a closed-loop trajectory")
         r = envelope_range(p["name"], p["unit"], rig)
         if r is None:
             raise ValueError(f"input '{p['name']}' has unit '{p['unit']}', for which the envelope has no range")
@@ -241,31 +352,53 @@ class GoldenCase:
     output_names: list[str]
     inputs: np.ndarray  # (n, n_in) float32-representable
     expected: np.ndarray  # (n, n_out) double, from the host double build
-    scale: np.ndarray  # (n_out,) error floor s_j
+    resolution: np.ndarray  # (n, n_out) res_kj of the module doc
+
+    @property
+    def floor(self) -> np.ndarray:
+        """``m = res / eps`` (module doc): the magnitude the error is relative to where ``|ref|`` is smaller."""
+        return self.resolution / FLOAT32_EPS
 
 
-def golden_case(model: str, function: dict, rig: Rig, prefix: str, n: int = N_VECTORS) -> GoldenCase:
-    """Golden inputs for one manifest function and the host double build's outputs at them."""
+def float32_resolution(call, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``res`` of the module doc at one input vector ``x`` with output ``y = call(x)``."""
+    x32 = x.astype(np.float32)
+    res = np.zeros_like(y)
+    for i in range(x.size):
+        up = np.nextafter(x32[i], np.float32(np.inf))
+        down = np.nextafter(x32[i], np.float32(-np.inf))
+        moved = []
+        for neighbour in (up, down):
+            xx = x.copy()
+            xx[i] = float(neighbour)
+            moved.append(np.abs(call(xx) - y))
+        res += np.maximum(*moved)
+    return res
+
+
+def golden_case(model: str, function: dict, rig: Rig, symbol: str, n: int = N_VECTORS,
+                generated_dir: Path = GENERATED_DIR, log: dict[str, np.ndarray] | None = None) -> GoldenCase:
+    """Golden inputs for one manifest function, the host double build's outputs and their resolution."""
     from .library import load
 
-    x = golden_inputs(function, rig, n)
-    host = load(model, "double")[function["name"]]
-    b = host.bind()
-    y = np.empty((x.shape[0], function["n_out"]))
-    for k in range(x.shape[0]):
-        b.input[:] = x[k]
-        y[k] = b()
+    x = golden_inputs(function, rig, n, log=log)
+    b = load(model, "double", generated_dir)[function["name"]].bind()
+
+    def call(v):
+        b.input[:] = v
+        return b().copy()
+
+    y = np.array([call(v) for v in x])
     if not np.all(np.isfinite(y)):
         bad = int(np.argwhere(~np.isfinite(y))[0][0])
         raise FirmwareError(f"{model}.{function['name']}: host double result not finite at {x[bad].tolist()}")
+    res = np.array([float32_resolution(call, v, r) for v, r in zip(x, y)])
+    res[~np.isfinite(res)] = np.finfo(np.float32).max  # a neighbour off the function's domain
     names = []
     for p in function["outputs"]:
         names.extend([p["name"]] if p["shape"][0] == 1 else
                      [f"{p['name']}[{e}]" for e in (p.get("elements") or range(p["shape"][0]))])
-    scale = SCALE_FRACTION * np.max(np.abs(y), axis=0)
-    scale[scale == 0] = np.finfo(np.float32).tiny  # an output that is 0 everywhere: absolute error
-    return GoldenCase(function["name"], prefix + function["name"], function["n_in"], function["n_out"],
-                      names, x, y, scale)
+    return GoldenCase(function["name"], symbol, function["n_in"], function["n_out"], names, x, y, res)
 
 
 def _c_float(v: float) -> str:
@@ -291,10 +424,10 @@ def golden_source(model: str, header: str, cases: list[GoldenCase]) -> str:
     for c in cases:
         parts.append(_c_array("static const float", f"{c.name}_inputs", c.inputs))
         parts.append(_c_array("static const float", f"{c.name}_expected", c.expected))
-        parts.append(_c_array("static const float", f"{c.name}_scale", c.scale))
+        parts.append(_c_array("static const float", f"{c.name}_floor", np.minimum(c.floor, np.finfo(np.float32).max)))
         parts.append(f"static float {c.name}_outputs[{c.expected.size}];\n\n")
         table.append(f'  {{"{c.name}", {c.c_name}, {c.n_in}u, {c.n_out}u, {c.inputs.shape[0]}u, '
-                     f"{c.name}_inputs, {c.name}_expected, {c.name}_scale, {c.name}_outputs}}")
+                     f"{c.name}_inputs, {c.name}_expected, {c.name}_floor, {c.name}_outputs}}")
     parts.append("const struct pneupass_case pneupass_cases[] = {\n" + ",\n".join(table) + "\n};\n")
     parts.append(f"const unsigned pneupass_n_cases = {len(cases)}u;\n")
     return "".join(parts)
@@ -319,47 +452,64 @@ def _run(cmd: list[str], what: str, cwd: Path | None = None) -> str:
     return proc.stdout
 
 
-def _manifest(model: str) -> dict:
-    path = GENERATED_DIR / model / "manifest.json"
+def _manifest(model: str, generated_dir: Path = GENERATED_DIR) -> dict:
+    path = Path(generated_dir) / model / "manifest.json"
     if not path.exists():
-        have = sorted(p.parent.name for p in GENERATED_DIR.glob("*/manifest.json"))
+        have = sorted(p.parent.name for p in Path(generated_dir).glob("*/manifest.json"))
         raise FirmwareUsageError(f"unknown model '{model}'; generated models are: {', '.join(have) or 'none'}")
     return json.loads(path.read_text())
 
 
+def embedded_functions(manifest: dict) -> list[dict]:
+    """The manifest functions emitted in the float flavour (simulation-only ones, like the truth
+    plant, are double-only and never part of a firmware)."""
+    return [f for f in manifest["functions"] if "float" in f.get("emitted_in", {"float": None})]
+
+
+def float_symbol(manifest: dict, function: dict) -> str:
+    where = function.get("emitted_in", {}).get("float")
+    return where["symbol"] if where else manifest["flavours"]["float"]["prefix"] + function["name"]
+
+
 def select_functions(manifest: dict, names: list[str] | None) -> list[dict]:
-    """The manifest entries of ``names`` (all functions when empty), in manifest order."""
-    by_name = {f["name"]: f for f in manifest["functions"]}
+    """The manifest entries of ``names`` (every embedded function when empty), in manifest order."""
+    by_name = {f["name"]: f for f in embedded_functions(manifest)}
     if not names:
         return list(by_name.values())
-    unknown = [n for n in names if n not in by_name]
-    if unknown:
-        raise FirmwareUsageError(f"model '{manifest['model']}' has no function '{unknown[0]}'; functions are: "
-                            + ", ".join(by_name))
+    everything = {f["name"] for f in manifest["functions"]}
+    for n in names:
+        if n in everything and n not in by_name:
+            raise FirmwareUsageError(f"{manifest['model']}.{n} is simulation-only (no float32 build); "
+                                     f"firmware functions are: {', '.join(by_name)}")
+        if n not in by_name:
+            raise FirmwareUsageError(f"model '{manifest['model']}' has no function '{n}'; functions are: "
+                                     + ", ".join(by_name))
     return [by_name[n] for n in by_name if n in names]
 
 
 def build(model: str, functions: list[str] | None = None, folder: Path | None = None,
-          n_vectors: int = N_VECTORS, math_header: bool = True) -> Build:
+          n_vectors: int = N_VECTORS, math_header: bool = True, generated_dir: Path = GENERATED_DIR) -> Build:
     """Golden file, generated object and harness ELF for ``model`` in ``folder``.
 
     ``math_header`` force-includes ``firmware/pneupass_math.h`` into the generated object (the
     default and the recommended firmware build); ``False`` builds against plain newlib.
     """
-    manifest = _manifest(model)
+    manifest = _manifest(model, generated_dir)
     chosen = select_functions(manifest, functions)  # usage errors first, toolchain or not
     require_toolchain()
     files = manifest["flavours"]["float"]
-    src_dir = GENERATED_DIR / model
+    src_dir = Path(generated_dir).resolve() / model
     folder = Path(folder) if folder else BUILD_ROOT / model
     folder.mkdir(parents=True, exist_ok=True)
     rig = Rig.from_manifest(manifest)
 
     out = Build(folder, folder / (Path(files["c"]).stem + ".o"), folder / "harness.elf",
-                {f["name"]: files["prefix"] + f["name"] for f in manifest["functions"]})
+                {f["name"]: float_symbol(manifest, f) for f in embedded_functions(manifest)})
+    needs_log = any(p["shape"][0] != 1 for f in chosen for p in f["inputs"])
+    log = closed_loop_log(model, generated_dir) if needs_log else None
     for f in chosen:
         try:
-            out.cases.append(golden_case(model, f, rig, files["prefix"], n_vectors))
+            out.cases.append(golden_case(model, f, rig, out.c_names[f["name"]], n_vectors, generated_dir, log))
         except ValueError as exc:
             out.skipped[f["name"]] = str(exc)
     (folder / "golden.c").write_text(golden_source(model, files["h"], out.cases))
@@ -425,8 +575,27 @@ def function_instructions(elf: Path, symbol: str) -> int:
     return sum(1 for line in lines if not line.split("\t")[1].startswith("."))  # not literal-pool data
 
 
+_MAP_SECTION = re.compile(r"^ \.(?:text|rodata)\S*\s+0x[0-9a-f]+\s+0x([0-9a-f]+)\s+\S*/(lib\w+\.a)\((\S+)\)$",
+                          re.MULTILINE)
+
+
+def library_code(map_file: Path) -> dict[str, dict]:
+    """Code and constants the link took from each library: ``{"libm.a": {"bytes": n, "members": [...]}}``."""
+    out: dict[str, dict] = {}
+    for size, lib, member in _MAP_SECTION.findall(map_file.read_text()):
+        entry = out.setdefault(lib, {"bytes": 0, "members": []})
+        entry["bytes"] += int(size, 16)
+        if member not in entry["members"]:
+            entry["members"].append(member)
+    return out
+
+
 def undefined_symbols(obj: Path) -> list[str]:
     return sorted(_run(["arm-none-eabi-nm", "-u", str(obj)], "arm-none-eabi-nm").split()[1::2])
+
+
+def elf_symbols(elf: Path) -> list[str]:
+    return [line.split()[-1] for line in _run(["arm-none-eabi-nm", str(elf)], "arm-none-eabi-nm").splitlines()]
 
 
 def double_precision_symbols(symbols: list[str]) -> list[str]:
@@ -519,19 +688,36 @@ def parse_harness(text: str) -> HarnessRun:
     return HarnessRun(ipt, cases, failures)
 
 
+def error_matrix(case: GoldenCase, outputs: np.ndarray) -> np.ndarray:
+    """``err_kj`` of the module doc (0 where output and reference agree exactly, NaN for a NaN output)."""
+    diff = np.abs(outputs - case.expected)
+    floor = np.maximum(np.abs(case.expected), case.floor)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        err = np.where(diff == 0, 0.0, diff / floor)
+    return np.where(np.isnan(outputs), np.nan, err)
+
+
 def relative_errors(case: GoldenCase, outputs: np.ndarray) -> np.ndarray:
-    """``max_k |y_kj - ref_kj| / max(|ref_kj|, s_j)`` per output ``j`` (NaN if any y is NaN)."""
-    err = np.abs(outputs - case.expected) / np.maximum(np.abs(case.expected), case.scale)
+    """``max_k err_kj`` per output ``j`` (NaN if any output is NaN)."""
+    err = error_matrix(case, outputs)
     return np.where(np.isnan(err).any(axis=0), np.nan, np.nanmax(err, axis=0))
+
+
+def resolution_steps(case: GoldenCase, outputs: np.ndarray) -> float:
+    """``max |y - ref| / res`` over the vectors where they differ: the error in input-resolution units."""
+    diff = np.abs(outputs - case.expected)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        steps = np.where(diff == 0, 0.0, diff / case.resolution)
+    return float(np.max(steps)) if steps.size else 0.0
 
 
 # ---- report -------------------------------------------------------------------------------
 
 def firmware_report(model: str, functions: list[str] | None = None, folder: Path | None = None,
                     n_vectors: int = N_VECTORS, math_header: bool = True,
-                    timeout: float = QEMU_TIMEOUT_S) -> dict:
+                    timeout: float = QEMU_TIMEOUT_S, generated_dir: Path = GENERATED_DIR) -> dict:
     """Build, run and measure; the JSON object ``pneupass firmware`` prints."""
-    b = build(model, functions, folder, n_vectors, math_header)
+    b = build(model, functions, folder, n_vectors, math_header, generated_dir)
     code, text = run_qemu(b.elf, timeout)
     run = parse_harness(text)
     if code != run.failures:
@@ -544,7 +730,7 @@ def firmware_report(model: str, functions: list[str] | None = None, folder: Path
     sizes = section_sizes(b.object_file)
     su = stack_usage(b.object_file.with_suffix(".su"))
     undefined = undefined_symbols(b.object_file)
-    manifest = _manifest(model)
+    manifest = _manifest(model, generated_dir)
 
     report_functions = {}
     for case in b.cases:
@@ -566,7 +752,7 @@ def firmware_report(model: str, functions: list[str] | None = None, folder: Path
             "stack_bytes_measured": h.stack_bytes,
             "vectors": h.vectors,
             "errors": {n: _finite_or_none(float(e)) for n, e in zip(case.output_names, errors)},
-            "error_scale": {n: float(s) for n, s in zip(case.output_names, case.scale)},
+            "resolution_steps": _finite_or_none(resolution_steps(case, y)),
             "target_max_rel_error": _finite_or_none(h.target_error),
         }
     totals = object_totals(b.object_file)
@@ -578,12 +764,16 @@ def firmware_report(model: str, functions: list[str] | None = None, folder: Path
         "build_folder": str(b.folder),
         "object": {"file": b.object_file.name, **totals,
                    "text_bytes_all_functions": {f: function_text_bytes(sizes, c) for f, c in b.c_names.items()},
-                   "stack_bytes_all_functions": {f: su[c][0] for f, c in b.c_names.items() if c in su}},
+                   "stack_bytes_all_functions": {f: su[c][0] for f, c in b.c_names.items() if c in su},
+                   "firmware_link_set": [f for f in FIRMWARE_LINK_SET if f in b.c_names]
+                   if CONTROLLER in b.c_names else []},
+        "linked_libraries": library_code(b.folder / "harness.map"),
+        "linked_double_helpers": sorted(s for s in elf_symbols(b.elf) if s.startswith("__aeabi_d")),
         "target": {"cpu": "cortex-m4f", "flags": list(TARGET_FLAGS) + list(OBJECT_FLAGS),
                    "math_header": math_header, "qemu": f"{QEMU_MACHINE} -icount shift=0",
                    "instructions_per_systick_tick": ipt},
-        "error_measure": f"max |y - ref| / max(|ref|, {SCALE_FRACTION:g} * max|ref| over the envelope); "
-                         "ref = host double build at the float32 inputs",
+        "error_measure": "max |y - ref| / max(|ref|, res / 2^-23); ref = host double build at the float32 "
+                         "inputs, res = its change when each input steps to a neighbouring float32 value",
     }
     report["budgets"] = check_budgets(report, manifest["design_process"])
     return report
@@ -602,8 +792,10 @@ def check_budgets(report: dict, design_process: str) -> dict:
     out["max_rel_error"] = {"limit": BUDGETS["max_rel_error"], "value": worst,
                             "ok": worst is not None and worst <= BUDGETS["max_rel_error"]}
     text = report["object"]["text_bytes"]
-    out["object_text_bytes"] = {"limit": BUDGETS["object_text_bytes"], "value": text,
-                                "ok": text <= BUDGETS["object_text_bytes"]}
+    linked = report["object"]["firmware_link_set"]
+    text = sum(report["object"]["text_bytes_all_functions"][f] for f in linked) if linked else text
+    out["firmware_text_bytes"] = {"limit": BUDGETS["firmware_text_bytes"], "value": text,
+                                  "functions": linked or "all", "ok": text <= BUDGETS["firmware_text_bytes"]}
     stack = max([f["stack_bytes"] for f in fns.values()] + [f["stack_bytes_measured"] for f in fns.values()]
                 + list(report["object"]["stack_bytes_all_functions"].values()), default=0)
     out["stack_bytes"] = {"limit": BUDGETS["stack_bytes"], "value": stack, "ok": stack <= BUDGETS["stack_bytes"]}

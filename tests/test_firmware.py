@@ -44,15 +44,15 @@ def _manifest(model):
 
 # ---- budgets ---------------------------------------------------------------------------------
 
-def test_every_manifest_function_runs_or_is_skipped_with_a_reason(report):
-    names = [f["name"] for f in _manifest(report["model"])["functions"]]
-    assert sorted(names) == sorted(list(report["functions"]) + list(report["skipped"]))
-    scalar_only = [f["name"] for f in _manifest(report["model"])["functions"]
-                   if all(p["shape"][0] == 1 for p in f["inputs"])]
-    for name in scalar_only:  # every scalar-input function has envelope rules: none may be skipped
-        assert name in report["functions"], report["skipped"].get(name)
-    for name, why in report["skipped"].items():
-        assert why, name
+def test_every_float32_function_runs(report):
+    """Every function of the float flavour is replayed on the target; none is skipped (the
+    controller from the closed loop, the rest over the envelope); simulation-only ones are absent."""
+    manifest = _manifest(report["model"])
+    embedded = [f["name"] for f in fw.embedded_functions(manifest)]
+    assert report["skipped"] == {}
+    assert sorted(report["functions"]) == sorted(embedded)
+    host_only = [f["name"] for f in manifest["functions"] if f["name"] not in embedded]
+    assert "plant_step" in host_only  # the truth plant is double, <model>_sim.c, never firmware
 
 
 def test_no_double_precision_in_the_generated_object(report):
@@ -69,7 +69,10 @@ def test_error_budget_on_every_output(report):
 
 
 def test_size_and_stack_budgets(report):
-    assert 0 < report["object"]["text_bytes"] <= fw.BUDGETS["object_text_bytes"]
+    obj = report["object"]
+    linked = obj["firmware_link_set"] or list(obj["text_bytes_all_functions"])
+    assert sum(obj["text_bytes_all_functions"][f] for f in linked) <= fw.BUDGETS["firmware_text_bytes"]
+    assert sum(obj["text_bytes_all_functions"].values()) <= obj["text_bytes"]
     for name, f in report["functions"].items():
         assert 0 < f["text_bytes"], name
         assert f["stack_bytes"] <= fw.BUDGETS["stack_bytes"], name
@@ -90,7 +93,7 @@ def test_controller_instruction_budget(report):
 
 
 def test_every_budget_is_reported_and_met(report):
-    assert {"max_rel_error", "object_text_bytes", "stack_bytes", "no_double_symbols"} <= set(report["budgets"])
+    assert {"max_rel_error", "firmware_text_bytes", "stack_bytes", "no_double_symbols"} <= set(report["budgets"])
     assert fw.budgets_met(report), {k: b for k, b in report["budgets"].items() if not b["ok"]}
 
 
@@ -129,7 +132,7 @@ def test_a_wrong_result_is_caught(tmp_path):
     b = fw.build("hpa_iso", ["actuator_force"], tmp_path, n_vectors=16)
     case = b.cases[0]
     case.expected = case.expected.copy()
-    case.expected[5, 0] *= 1.001  # 1e-3 relative: ten times the budget
+    case.expected[5, 0] += 1e-3 * max(abs(case.expected[5, 0]), case.floor[5, 0])  # ten times the budget
     (tmp_path / "golden.c").write_text(fw.golden_source("hpa_iso", "hpa_iso_f32.h", [case]))
     subprocess.run(["arm-none-eabi-gcc", *fw.TARGET_FLAGS, "-std=c99", "-O2", f"-I{fw.FIRMWARE_DIR}",
                     f"-I{ROOT / 'generated' / 'hpa_iso'}", "-c", str(tmp_path / "golden.c"), "-o",
@@ -156,8 +159,8 @@ def test_stack_measure_sees_a_deep_frame(tmp_path):
         "  for (i = 0; i < 150u; ++i) buf[i] = in[0] * (float)i;\n"
         "  out[0] = buf[149]; return 0; }\n"
         "static const float in_[1] = {1.0f}; static const float ref[1] = {149.0f};\n"
-        "static const float scale[1] = {1.0f}; static float out_[1];\n"
-        "const struct pneupass_case pneupass_cases[] = {{\"deep\", deep, 1u, 1u, 1u, in_, ref, scale, out_}};\n"
+        "static const float floor_[1] = {1.0f}; static float out_[1];\n"
+        "const struct pneupass_case pneupass_cases[] = {{\"deep\", deep, 1u, 1u, 1u, in_, ref, floor_, out_}};\n"
         "const unsigned pneupass_n_cases = 1u;\n")
     flags = [*fw.TARGET_FLAGS, "-std=c99", "-O2", f"-I{fw.FIRMWARE_DIR}"]
     objs = []
