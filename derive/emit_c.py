@@ -69,8 +69,10 @@ _OPS = {
     ca.OP_ATAN2: ("transcendental", "{atan2}({0}, {1})"),
     ca.OP_SQRT: ("sqrt", "{sqrt}({0})"),
     ca.OP_FABS: ("compare", "{fabs}({0})"),
-    ca.OP_FMIN: ("compare", "{fmin}({0}, {1})"),
-    ca.OP_FMAX: ("compare", "{fmax}({0}, {1})"),
+    # min/max as selects: libm's fmin/fmax are calls on x86-64 and on a Cortex-M4F (which has no
+    # vminnm); they differ only for NaN operands, which the emitted functions never see
+    ca.OP_FMIN: ("compare", "({0} < {1} ? {0} : {1})"),
+    ca.OP_FMAX: ("compare", "({0} > {1} ? {0} : {1})"),
     ca.OP_SIGN: ("compare", "({0} > {zero} ? {one} : ({0} < {zero} ? -{one} : {zero}))"),
     ca.OP_COPYSIGN: ("compare", "{copysign}({0}, {1})"),
     ca.OP_LT: ("compare", "({0} < {1})"),
@@ -119,33 +121,36 @@ def _offsets(sizes: list[int]) -> list[int]:
     return out
 
 
-def emit_repeated(f: ca.Function, c_name: str, flavour: Flavour, comment: str, repeat: int) -> EmittedFunction:
-    """C that applies ``f`` ``repeat`` times, feeding its first output back into its first input.
+def emit_repeated(step: ca.Function, finish: ca.Function, c_name: str, flavour: Flavour, comment: str,
+                  repeat: int) -> EmittedFunction:
+    """C that applies ``step`` ``repeat`` times to the carried first input, then ``finish``.
 
-    For fixed-step integrators: one sub-step is emitted once (``static``) and called in a loop,
-    instead of unrolling ``repeat`` copies. The other inputs are held; the outputs are those of
-    the last application."""
-    carry = f.nnz_in(0)
-    if f.nnz_out(0) != carry:
-        raise ValueError(f"{f.name()}: first output must have the size of the first input to repeat")
-    once = emit_function(f, c_name + "_once", flavour, f"/* one of the {repeat} applications in {c_name} */",
+    For fixed-step integrators: one sub-step is emitted once (``static``) and called in a loop
+    instead of unrolling ``repeat`` copies; ``finish`` computes the other outputs once from the
+    final state. ``out`` is the final state followed by ``finish``'s outputs."""
+    carry = step.nnz_in(0)
+    if step.nnz_out(0) != carry:
+        raise ValueError(f"{step.name()}: the step's output must have the size of its first input")
+    once = emit_function(step, c_name + "_substep", flavour, f"/* one of the {repeat} sub-steps of {c_name} */",
+                         storage="static ")
+    tail = emit_function(finish, c_name + "_finish", flavour, f"/* the other outputs of {c_name} */",
                          storage="static ")
     real = flavour.real
-    n_in = sum(f.nnz_in(i) for i in range(f.n_in()))
-    n_out = sum(f.nnz_out(i) for i in range(f.n_out()))
+    n_in = sum(step.nnz_in(i) for i in range(step.n_in()))
     body = (
-        f"{once.body}\n{comment}\n"
+        f"{once.body}\n{tail.body}\n{comment}\n"
         f"int {c_name}(const {real} *in, {real} *out)\n{{\n"
         f"  {real} arg[{n_in}];\n  int i, k;\n"
         f"  for (i = 0; i < {n_in}; ++i) arg[i] = in[i];\n"
         f"  for (k = 0; k < {repeat}; ++k) {{\n"
-        f"    {c_name}_once(arg, out);\n"
+        f"    {c_name}_substep(arg, out);\n"
         f"    for (i = 0; i < {carry}; ++i) arg[i] = out[i];\n"
-        f"  }}\n  return 0;\n}}\n"
+        f"  }}\n"
+        f"  return {c_name}_finish(arg, out + {carry});\n}}\n"
     )
-    ops = {k: v * repeat for k, v in once.operations.items()}
-    del n_out
-    return EmittedFunction(c_name, body, ops, once.n_work + n_in)
+    step_ops, finish_ops = operation_count(step), operation_count(finish)
+    ops = {k: step_ops[k] * repeat + finish_ops[k] for k in step_ops}
+    return EmittedFunction(c_name, body, ops, max(once.n_work, tail.n_work) + n_in)
 
 
 def emit_function(f: ca.Function, c_name: str, flavour: Flavour, comment: str,

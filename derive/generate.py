@@ -132,7 +132,8 @@ def render(model: Model) -> dict[str, bytes]:
     """All files of ``generated/<model>/`` as bytes, keyed by file name."""
     ghash = generator_hash()
     specs = functions_for(model)
-    built = {spec.name: spec.casadi_function() for spec in specs}
+    built = {spec.name: (spec.step_function() if spec.repeat > 1 else spec.casadi_function()) for spec in specs}
+    finishes = {spec.name: spec.finish_function() for spec in specs if spec.repeat > 1}
     files: dict[str, bytes] = {}
     entries: dict[str, dict] = {}
     sources: dict[str, list[str]] = {}
@@ -144,15 +145,17 @@ def render(model: Model) -> dict[str, bytes]:
             c_name = f"{base}_{spec.name}"
             ops = operation_count(f)
             if spec.repeat > 1:
-                ops = {k: v * spec.repeat for k, v in ops.items()}
+                tail = operation_count(finishes[spec.name])
+                ops = {k: v * spec.repeat + tail[k] for k, v in ops.items()}
             ops_comment = ", ".join(f"{k} {v}" for k, v in ops.items() if v and k != "total")
-            repeat_note = f" ({spec.repeat} steps of {ops['total'] // spec.repeat})" if spec.repeat > 1 else ""
+            repeat_note = (f" ({spec.repeat} steps of {operation_count(f)['total']} in a loop)"
+                           if spec.repeat > 1 else "")
             comment = (f"/* {c_name}: {spec.doc}. {spec.source}\n"
                        f" *   in:  {_port_comment(spec.inputs)}\n"
                        f" *   out: {_port_comment(spec.outputs)}\n"
                        f" *   operations: {ops['total']}{repeat_note} ({ops_comment}) */")
             if spec.repeat > 1:
-                emitted = emit_repeated(f, c_name, flavour, comment, spec.repeat)
+                emitted = emit_repeated(f, finishes[spec.name], c_name, flavour, comment, spec.repeat)
             else:
                 emitted = emit_function(f, c_name, flavour, comment)
             bodies.append(emitted.body)

@@ -299,10 +299,12 @@ def functions(model) -> list:
     rhs = rhs_function(model)
     init = init_function(model, rhs)
 
-    def build(sx):
+    def one_substep(sx):
         h = sx["params"][dt_index] / N_SUBSTEPS
-        X = rk4_steps(rhs, sx["state"], sx["u_cmd"], sx["env"], sx["params"], h, N_SUBSTEPS)
-        return {"next_state": X, "y": rhs(X, sx["u_cmd"], sx["env"], sx["params"])[1]}
+        return {"next_state": rk4_steps(rhs, sx["state"], sx["u_cmd"], sx["env"], sx["params"], h, 1)}
+
+    def outputs_at_final_state(sx):
+        return {"y": rhs(sx["state"], sx["u_cmd"], sx["env"], sx["params"])[1]}
 
     state_doc = "; ".join(f"{n} ({u})" for n, u in zip(STATE, STATE_UNITS))
     y_doc = "; ".join(f"{n} ({u})" for n, u in zip(OUTPUTS, OUTPUT_UNITS))
@@ -319,16 +321,19 @@ def functions(model) -> list:
                      defaults=tuple(q.default for q in params))],
         outputs=[Port("next_state", "mixed", "state after dt", elements=STATE),
                  Port("y", "mixed", "truth outputs after dt: " + y_doc, elements=OUTPUTS)],
-        casadi_outputs=build,
+        casadi_outputs=one_substep, repeat=N_SUBSTEPS, finish_outputs=outputs_at_final_state, host_only=True,
     ), FunctionSpec(
         name="plant_init",
-        doc="plant state at rest in force balance: valve closed, accumulators zero, P1 from the balance",
+        doc="plant state in force balance (valve closed, accumulators zero, P1 from the balance) and the sub-step count",
         source="[R] tests/test_plant.py::test_init_state_is_in_force_balance",
         inputs=[Port("x", "m", "initial position"), Port("xdot", "m/s", "initial velocity"),
                 Port("P2", "Pa", "initial chamber 2 pressure"), Port("T", "K", "initial temperature of both chambers"),
                 Port("env", "mixed", "as plant_step", elements=ENV),
                 Port("params", "mixed", "as plant_step", elements=tuple(q.name for q in params),
                      defaults=tuple(q.default for q in params))],
-        outputs=[Port("state", "mixed", "plant state", elements=STATE)],
-        casadi_outputs=lambda sx: {"state": init(sx["x"], sx["xdot"], sx["P2"], sx["T"], sx["env"], sx["params"])},
+        outputs=[Port("state", "mixed", "plant state", elements=STATE),
+                 Port("substeps", "1", f"RK4 sub-steps built into each plant_step call (build constant N = {N_SUBSTEPS})")],
+        casadi_outputs=lambda sx: {"state": init(sx["x"], sx["xdot"], sx["P2"], sx["T"], sx["env"], sx["params"]),
+                                   "substeps": ca.SX(float(N_SUBSTEPS)) + 0 * sx["x"]},
+        host_only=True,
     )]

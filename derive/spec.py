@@ -52,18 +52,52 @@ class FunctionSpec:
     symbols: Mapping[str, sp.Basic] | None = None
     # CasADi route: input name -> SX column -> output name -> SX column
     casadi_outputs: Callable[[dict[str, ca.SX]], dict[str, ca.SX]] | None = None
-    # > 1: the built function is one step; the C applies it `repeat` times, its first output
-    # (same size as the first input) fed back as the first input (fixed-step integrators)
+    # > 1: a fixed-step integrator. `casadi_outputs` builds ONE step of the first output (the
+    # carried state, same size as the first input); the C applies it `repeat` times in a loop and
+    # then `finish_outputs` (built with the first input set to the final state) gives the rest.
     repeat: int = 1
+    finish_outputs: Callable[[dict[str, ca.SX]], dict[str, ca.SX]] | None = None
     # simulation-only functions (plant models): double flavour, in <model>_sim.c, not for firmware
     host_only: bool = False
     _function: ca.Function | None = field(default=None, repr=False)
 
+    def _sx_function(self, name, outs, ports, sx_in) -> ca.Function:
+        missing = [p.name for p in ports if p.name not in outs]
+        if missing:
+            raise ValueError(f"{self.name}: outputs {missing} not built")
+        values = ca.cse([ca.densify(ca.SX(outs[p.name])) for p in ports])
+        for p, v in zip(ports, values):
+            if v.numel() != p.size:
+                raise ValueError(f"{self.name}.{p.name}: {v.numel()} elements, port says {p.size}")
+        return ca.Function(name, [sx_in[p.name] for p in self.inputs], values,
+                           [p.name for p in self.inputs], [p.name for p in ports])
+
+    def step_function(self) -> ca.Function:
+        """One step of a repeated function: inputs -> the carried first output."""
+        sx_in = {p.name: ca.SX.sym(p.name, p.size) for p in self.inputs}
+        return self._sx_function(self.name + "_step", self.casadi_outputs(sx_in), self.outputs[:1], sx_in)
+
+    def finish_function(self) -> ca.Function:
+        """The other outputs of a repeated function, from the inputs with the final carried state."""
+        sx_in = {p.name: ca.SX.sym(p.name, p.size) for p in self.inputs}
+        return self._sx_function(self.name + "_finish", self.finish_outputs(sx_in), self.outputs[1:], sx_in)
+
     def casadi_function(self) -> ca.Function:
-        """The dense SX function, with common subexpressions eliminated (cached)."""
+        """The dense SX function, with common subexpressions eliminated (cached).
+
+        For a repeated function this is the whole call (``repeat`` steps unrolled, then the finish),
+        the reference the looped C is compared with."""
         if self._function is not None:
             return self._function
         sx_in = {p.name: ca.SX.sym(p.name, p.size) for p in self.inputs}
+        if self.repeat > 1:
+            step, finish = self.step_function(), self.finish_function()
+            args = [sx_in[p.name] for p in self.inputs]
+            for _ in range(self.repeat):
+                args = [step.call(args)[0]] + args[1:]
+            outs = dict(zip([p.name for p in self.outputs], [args[0]] + list(finish.call(args))))
+            self._function = self._sx_function(self.name, outs, self.outputs, sx_in)
+            return self._function
         if self.sympy_outputs is not None:
             mapping = {}
             for p in self.inputs:
@@ -81,15 +115,7 @@ class FunctionSpec:
                 outs[p.name] = ca.vertcat(*[tr(x) for x in elems])
         else:
             outs = self.casadi_outputs(sx_in)
-        missing = [p.name for p in self.outputs if p.name not in outs]
-        if missing:
-            raise ValueError(f"{self.name}: outputs {missing} not built")
-        values = ca.cse([ca.densify(ca.SX(outs[p.name])) for p in self.outputs])
-        for p, v in zip(self.outputs, values):
-            if v.numel() != p.size:
-                raise ValueError(f"{self.name}.{p.name}: {v.numel()} elements, port says {p.size}")
-        self._function = ca.Function(self.name, [sx_in[p.name] for p in self.inputs], values,
-                                     [p.name for p in self.inputs], [p.name for p in self.outputs])
+        self._function = self._sx_function(self.name, outs, self.outputs, sx_in)
         return self._function
 
 

@@ -24,8 +24,10 @@ def _compile_object(src, tmp_path, extra=()):
     return obj
 
 
-def test_double_source_compiles_strictly(model_name, tmp_path):
-    _compile_object(GENERATED / model_name / f"{model_name}.c", tmp_path)
+def test_double_sources_compile_strictly(model_name, tmp_path):
+    manifest = json.loads((GENERATED / model_name / "manifest.json").read_text())
+    for name in manifest["sources"]["double"]:
+        _compile_object(GENERATED / model_name / name, tmp_path)
 
 
 def test_float_source_is_true_float32(model_name, tmp_path):
@@ -44,10 +46,12 @@ def test_every_file_has_the_banner_and_model_hash(model_name):
         text = (GENERATED / model_name / name).read_text()
         assert "GENERATED FILE - DO NOT EDIT" in text
         assert manifest["model_hash"] in text
-        for f in manifest["functions"]:
-            assert f"{f['name']}" in text
     for f in manifest["functions"]:
         assert f["operations"]["total"] > 0
+        for flavour, where in f["emitted_in"].items():
+            text = (GENERATED / model_name / where["file"]).read_text()
+            assert f"int {where['symbol']}(const {flavour} *in, {flavour} *out)" in text
+            assert f"{where['symbol']}: " in text and "operations:" in text
 
 
 def _tolerance_floor(values, rel, fraction=1e-3):

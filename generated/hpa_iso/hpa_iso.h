@@ -3,26 +3,24 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     7123bd974fdadc2fc7fc44abc9899dd7d0e0be1beb0d5824ad87ce9c44d87cf0
- * generator hash: 49eea547fb595d4ae504e4addbf649e6d1725e00de9a3c97b14b3d4983acc9d3
+ * generator hash: 8789e837792db9222aed46d3b2a4b537db9b299d5af080d6f6b153a4a1364730
  * Arithmetic operations per function:
  *   valve_flow                       39
  *   valve_flows                     132
  *   actuator_force                    4
  *   chamber_pressure_rate             4
- *   chamber_energy                   38
- *   chamber_port_effort               3
- *   chamber_exergy                  100
- *   chamber_flow_exergy              39
+ *   chamber_energy                   47
+ *   chamber_port_effort               4
+ *   chamber_exergy                   91
+ *   chamber_flow_exergy              41
  *   actuator_energy                 129
  *   force_error_energy              133
- *   actuator_exergy                 205
+ *   actuator_exergy                 207
  *   port_gains                      233
  *   energy_rates                    111
  *   controller_init                 139
  *   controller_step                 929
  *   design_flows                    159
- *   plant_step                    18555
- *   plant_init                       69
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_ISO_H
@@ -94,10 +92,10 @@ int hpa_iso_chamber_pressure_rate(const double *in, double *out);
 /* hpa_iso_chamber_energy: stored work of one chamber against ambient, isothermal process. [R] satisfies S 3.51, 3.67, 3.72; tests/test_energy.py
  *   in:  P (Pa), V (m^3)
  *   out: W (J)
- *   operations: 38 (add 14, mul 13, div 2, transcendental 1, compare 4, select 4) */
+ *   operations: 47 (add 14, mul 13, div 11, transcendental 1, compare 4, select 4) */
 #define HPA_ISO_CHAMBER_ENERGY_N_IN 2
 #define HPA_ISO_CHAMBER_ENERGY_N_OUT 1
-#define HPA_ISO_CHAMBER_ENERGY_N_WORK 16  /* scalar temporaries on the stack */
+#define HPA_ISO_CHAMBER_ENERGY_N_WORK 15  /* scalar temporaries on the stack */
 #define HPA_ISO_CHAMBER_ENERGY_IN_P 0
 #define HPA_ISO_CHAMBER_ENERGY_IN_V 1
 #define HPA_ISO_CHAMBER_ENERGY_OUT_W 0
@@ -106,7 +104,7 @@ int hpa_iso_chamber_energy(const double *in, double *out);
 /* hpa_iso_chamber_port_effort: fluid-port effort of one chamber (R To ln(P/Po)). [S 3.58, 3.67, 3.71, 3.72]; identity proved in tests/test_energy.py
  *   in:  P (Pa)
  *   out: Phi (J/kg)
- *   operations: 3 (mul 1, div 1, transcendental 1) */
+ *   operations: 4 (add 1, mul 1, div 1, transcendental 1) */
 #define HPA_ISO_CHAMBER_PORT_EFFORT_N_IN 1
 #define HPA_ISO_CHAMBER_PORT_EFFORT_N_OUT 1
 #define HPA_ISO_CHAMBER_PORT_EFFORT_N_WORK 3  /* scalar temporaries on the stack */
@@ -117,10 +115,10 @@ int hpa_iso_chamber_port_effort(const double *in, double *out);
 /* hpa_iso_chamber_exergy: maximum extractable work of one chamber against the ambient (closed-system exergy). [R] THEORY 4.3; tests/test_energy.py
  *   in:  P (Pa), T (K), V (m^3)
  *   out: X (J)
- *   operations: 100 (add 28, mul 41, div 13, transcendental 2, compare 8, select 8) */
+ *   operations: 91 (add 30, mul 29, div 14, transcendental 2, compare 8, select 8) */
 #define HPA_ISO_CHAMBER_EXERGY_N_IN 3
 #define HPA_ISO_CHAMBER_EXERGY_N_OUT 1
-#define HPA_ISO_CHAMBER_EXERGY_N_WORK 21  /* scalar temporaries on the stack */
+#define HPA_ISO_CHAMBER_EXERGY_N_WORK 19  /* scalar temporaries on the stack */
 #define HPA_ISO_CHAMBER_EXERGY_IN_P 0
 #define HPA_ISO_CHAMBER_EXERGY_IN_T 1
 #define HPA_ISO_CHAMBER_EXERGY_IN_V 2
@@ -130,10 +128,10 @@ int hpa_iso_chamber_exergy(const double *in, double *out);
 /* hpa_iso_chamber_flow_exergy: flow exergy: the fluid-port effort of the exergy. [R] THEORY 4.3; tests/test_energy.py
  *   in:  P (Pa), T (K)
  *   out: psi (J/kg)
- *   operations: 39 (add 14, mul 14, div 1, transcendental 2, compare 4, select 4) */
+ *   operations: 41 (add 15, mul 15, div 1, transcendental 2, compare 4, select 4) */
 #define HPA_ISO_CHAMBER_FLOW_EXERGY_N_IN 2
 #define HPA_ISO_CHAMBER_FLOW_EXERGY_N_OUT 1
-#define HPA_ISO_CHAMBER_FLOW_EXERGY_N_WORK 17  /* scalar temporaries on the stack */
+#define HPA_ISO_CHAMBER_FLOW_EXERGY_N_WORK 16  /* scalar temporaries on the stack */
 #define HPA_ISO_CHAMBER_FLOW_EXERGY_IN_P 0
 #define HPA_ISO_CHAMBER_FLOW_EXERGY_IN_T 1
 #define HPA_ISO_CHAMBER_FLOW_EXERGY_OUT_PSI 0
@@ -175,10 +173,10 @@ int hpa_iso_force_error_energy(const double *in, double *out);
 /* hpa_iso_actuator_exergy: maximum extractable work of both chambers against one reservoir at To. [R] THEORY 4.3; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), T1 (K), P2 (Pa), T2 (K)
  *   out: X (J), xbar (m)
- *   operations: 205 (add 76, mul 78, div 8, sqrt 1, transcendental 4, compare 20, select 18) */
+ *   operations: 207 (add 76, mul 80, div 8, sqrt 1, transcendental 4, compare 20, select 18) */
 #define HPA_ISO_ACTUATOR_EXERGY_N_IN 5
 #define HPA_ISO_ACTUATOR_EXERGY_N_OUT 2
-#define HPA_ISO_ACTUATOR_EXERGY_N_WORK 37  /* scalar temporaries on the stack */
+#define HPA_ISO_ACTUATOR_EXERGY_N_WORK 39  /* scalar temporaries on the stack */
 #define HPA_ISO_ACTUATOR_EXERGY_IN_X 0
 #define HPA_ISO_ACTUATOR_EXERGY_IN_P1 1
 #define HPA_ISO_ACTUATOR_EXERGY_IN_T1 2
@@ -354,121 +352,6 @@ int hpa_iso_controller_step(const double *in, double *out);
 #define HPA_ISO_DESIGN_FLOWS_OUT_MDOT1 0
 #define HPA_ISO_DESIGN_FLOWS_OUT_MDOT2 1
 int hpa_iso_design_flows(const double *in, double *out);
-
-/* hpa_iso_plant_step: truth plant of the rig: 20 fixed RK4 sub-steps of dt/20 with energy accumulators. [R] tests/test_plant.py
- *   in:  state[13] (mixed), u_cmd (m^2), env[2] (mixed), params[16] (mixed)
- *   out: next_state[13] (mixed), y[9] (mixed)
- *   operations: 18555 (add 6153, mul 5576, div 1045, sqrt 321, transcendental 563, compare 2815, select 2082) */
-#define HPA_ISO_PLANT_STEP_N_IN 32
-#define HPA_ISO_PLANT_STEP_N_OUT 22
-#define HPA_ISO_PLANT_STEP_N_WORK 803  /* scalar temporaries on the stack */
-#define HPA_ISO_PLANT_STEP_IN_STATE 0
-#define HPA_ISO_PLANT_STEP_IN_STATE_X 0
-#define HPA_ISO_PLANT_STEP_IN_STATE_XDOT 1
-#define HPA_ISO_PLANT_STEP_IN_STATE_M1 2
-#define HPA_ISO_PLANT_STEP_IN_STATE_T1 3
-#define HPA_ISO_PLANT_STEP_IN_STATE_M2 4
-#define HPA_ISO_PLANT_STEP_IN_STATE_T2 5
-#define HPA_ISO_PLANT_STEP_IN_STATE_U_VALVE 6
-#define HPA_ISO_PLANT_STEP_IN_STATE_W_H 7
-#define HPA_ISO_PLANT_STEP_IN_STATE_W_ENV 8
-#define HPA_ISO_PLANT_STEP_IN_STATE_W_STOP 9
-#define HPA_ISO_PLANT_STEP_IN_STATE_D_FRIC 10
-#define HPA_ISO_PLANT_STEP_IN_STATE_Q_WALL 11
-#define HPA_ISO_PLANT_STEP_IN_STATE_H_IN 12
-#define HPA_ISO_PLANT_STEP_IN_U_CMD 13
-#define HPA_ISO_PLANT_STEP_IN_ENV 14
-#define HPA_ISO_PLANT_STEP_IN_ENV_X_H 14
-#define HPA_ISO_PLANT_STEP_IN_ENV_F_EXT 15
-#define HPA_ISO_PLANT_STEP_IN_PARAMS 16
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_DT 16
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_B_VISC 17
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_F_COULOMB 18
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_V_COULOMB 19
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_H_WALL 20
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_K_STOP 21
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_B_STOP 22
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_TAU_VALVE 23
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_DM 24
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_DPS 25
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_R_LAM 26
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_K_H 27
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_B_H 28
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_X_WALL 29
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_K_WALL 30
-#define HPA_ISO_PLANT_STEP_IN_PARAMS_B_WALL 31
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE 0
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_X 0
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_XDOT 1
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_M1 2
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_T1 3
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_M2 4
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_T2 5
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_U_VALVE 6
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_W_H 7
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_W_ENV 8
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_W_STOP 9
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_D_FRIC 10
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_Q_WALL 11
-#define HPA_ISO_PLANT_STEP_OUT_NEXT_STATE_H_IN 12
-#define HPA_ISO_PLANT_STEP_OUT_Y 13
-#define HPA_ISO_PLANT_STEP_OUT_Y_X 13
-#define HPA_ISO_PLANT_STEP_OUT_Y_XDOT 14
-#define HPA_ISO_PLANT_STEP_OUT_Y_P1 15
-#define HPA_ISO_PLANT_STEP_OUT_Y_P2 16
-#define HPA_ISO_PLANT_STEP_OUT_Y_FH 17
-#define HPA_ISO_PLANT_STEP_OUT_Y_FE 18
-#define HPA_ISO_PLANT_STEP_OUT_Y_FA 19
-#define HPA_ISO_PLANT_STEP_OUT_Y_T1 20
-#define HPA_ISO_PLANT_STEP_OUT_Y_T2 21
-int hpa_iso_plant_step(const double *in, double *out);
-
-/* hpa_iso_plant_init: plant state at rest in force balance: valve closed, accumulators zero, P1 from the balance. [R] tests/test_plant.py::test_init_state_is_in_force_balance
- *   in:  x (m), xdot (m/s), P2 (Pa), T (K), env[2] (mixed), params[16] (mixed)
- *   out: state[13] (mixed)
- *   operations: 69 (add 22, mul 22, div 8, transcendental 1, compare 13, select 3) */
-#define HPA_ISO_PLANT_INIT_N_IN 22
-#define HPA_ISO_PLANT_INIT_N_OUT 13
-#define HPA_ISO_PLANT_INIT_N_WORK 16  /* scalar temporaries on the stack */
-#define HPA_ISO_PLANT_INIT_IN_X 0
-#define HPA_ISO_PLANT_INIT_IN_XDOT 1
-#define HPA_ISO_PLANT_INIT_IN_P2 2
-#define HPA_ISO_PLANT_INIT_IN_T 3
-#define HPA_ISO_PLANT_INIT_IN_ENV 4
-#define HPA_ISO_PLANT_INIT_IN_ENV_X_H 4
-#define HPA_ISO_PLANT_INIT_IN_ENV_F_EXT 5
-#define HPA_ISO_PLANT_INIT_IN_PARAMS 6
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_DT 6
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_B_VISC 7
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_F_COULOMB 8
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_V_COULOMB 9
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_H_WALL 10
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_K_STOP 11
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_B_STOP 12
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_TAU_VALVE 13
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_DM 14
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_DPS 15
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_R_LAM 16
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_K_H 17
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_B_H 18
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_X_WALL 19
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_K_WALL 20
-#define HPA_ISO_PLANT_INIT_IN_PARAMS_B_WALL 21
-#define HPA_ISO_PLANT_INIT_OUT_STATE 0
-#define HPA_ISO_PLANT_INIT_OUT_STATE_X 0
-#define HPA_ISO_PLANT_INIT_OUT_STATE_XDOT 1
-#define HPA_ISO_PLANT_INIT_OUT_STATE_M1 2
-#define HPA_ISO_PLANT_INIT_OUT_STATE_T1 3
-#define HPA_ISO_PLANT_INIT_OUT_STATE_M2 4
-#define HPA_ISO_PLANT_INIT_OUT_STATE_T2 5
-#define HPA_ISO_PLANT_INIT_OUT_STATE_U_VALVE 6
-#define HPA_ISO_PLANT_INIT_OUT_STATE_W_H 7
-#define HPA_ISO_PLANT_INIT_OUT_STATE_W_ENV 8
-#define HPA_ISO_PLANT_INIT_OUT_STATE_W_STOP 9
-#define HPA_ISO_PLANT_INIT_OUT_STATE_D_FRIC 10
-#define HPA_ISO_PLANT_INIT_OUT_STATE_Q_WALL 11
-#define HPA_ISO_PLANT_INIT_OUT_STATE_H_IN 12
-int hpa_iso_plant_init(const double *in, double *out);
 
 #ifdef __cplusplus
 }
