@@ -6,6 +6,8 @@
     pneupass eval MODEL FUNCTION name=value ... evaluate the generated C; one JSON object on stdout
     pneupass firmware MODEL [FUNCTION ...]      run the float32 C on QEMU's Cortex-M4F; one JSON report
     pneupass bench [--quick]                    benchmark table; writes bench/results.json (bench/run.py)
+    pneupass simulate SCENARIO [--plot F] [--csv F] [--npz F]   closed loop on the truth plant; one JSON object
+    pneupass demo [--all] [--out DIR]           the hard-surface scenario: figures, metrics, log under out/
 
 Usage errors exit with code 2 and a one-line message that lists the valid names.
 """
@@ -15,6 +17,7 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 
 EXIT_USAGE = 2
 
@@ -110,26 +113,57 @@ def _cmd_eval(args) -> int:
     return 0
 
 
-def _cmd_demo(args) -> int:
-    """A short table of evaluations of the generated C (replaced by the amplifier demo later)."""
-    from .library import load
+def _cmd_simulate(args) -> int:
+    """Run one scenario (runtime/simulate.py); print its metrics as one JSON object."""
+    from .library import UsageError
+    from .scenarios import ScenarioError, load_scenario
+    from .simulate import plot, save_csv, save_npz, simulate
 
-    rows = [
-        ("valve_flow", dict(Pu=6e5, Pd=1e5, Tu=293.15, u=1e-6), "choked, 1 mm^2"),
-        ("valve_flow", dict(Pu=6e5, Pd=4e5, Tu=293.15, u=1e-6), "subsonic"),
-        ("valve_flow", dict(Pu=3e5, Pd=3.001e5, Tu=293.15, u=1e-6), "slight reverse (laminar)"),
-        ("valve_flows", dict(P1=3e5, P2=3e5, T1=293.15, T2=293.15, u=2e-6), "5/3 valve, u > 0"),
-        ("actuator_force", dict(x=0.05, P1=4e5, P2=2e5), "mid stroke"),
-        ("chamber_pressure_rate", dict(P=3e5, V=5e-5, mdot=1e-3, Vdot=0.0), "filling"),
-    ]
-    for name in _available_models():
-        m = load(name)
-        print(f"{name} ({m.manifest['design_process']} design, model {m.manifest['model_hash'][:16]})")
-        for fname, values, what in rows:
-            out = m[fname](**values)
-            args_text = ", ".join(f"{k}={v:g}" for k, v in values.items())
-            out_text = ", ".join(f"{k}={v:.6g}" for k, v in out.items())
-            print(f"  {fname:22s} {args_text:48s} -> {out_text:32s} {what}")
+    try:
+        scenario = load_scenario(args.scenario)
+        result = simulate(scenario, progress=None if args.progress is None else args.progress)
+    except (ScenarioError, UsageError) as exc:
+        return _fail(str(exc))
+    written = {}
+    if args.plot:
+        written["plot"] = str(plot(result, args.plot))
+    if args.csv:
+        written["csv"] = str(save_csv(result.log, args.csv))
+    if args.npz:
+        written["npz"] = str(save_npz(result, args.npz))
+    for kind, path in written.items():
+        print(f"pneupass: simulate: {kind} written to {path}", file=sys.stderr)
+    print(json.dumps(result.metrics))
+    return 0
+
+
+DEMO_SCENARIO = "hpa_iso_wall"
+
+
+def _cmd_demo(args) -> int:
+    """The amplifier on the truth plant against a hard surface: figures, metrics and log under out/."""
+    from .paths import PROJECT_ROOT, SCENARIOS_DIR
+    from .scenarios import ScenarioError, load_scenario
+    from .simulate import plot, save_npz, simulate
+
+    out = Path(args.out) if args.out else PROJECT_ROOT / "out"
+    names = sorted(p.stem for p in SCENARIOS_DIR.glob("*.toml")) if args.all else [DEMO_SCENARIO]
+    keys = ("rms_position_error", "rms_velocity_error", "rms_force_error", "passivity_certificate_min",
+            "energy_accounting_error", "max_wall_penetration", "realtime_factor")
+    for name in names:
+        try:
+            result = simulate(load_scenario(name), progress=False)
+        except ScenarioError as exc:
+            return _fail(str(exc))
+        out.mkdir(parents=True, exist_ok=True)
+        figure = plot(result, out / f"{name}.png")
+        metrics = out / f"{name}.json"
+        metrics.write_text(json.dumps(result.metrics, indent=2) + "\n")
+        log = save_npz(result, out / f"{name}.npz")
+        m = result.metrics
+        print(f"{name}: {result.scenario.description}")
+        print("  " + ", ".join(f"{k} = {m[k]:.4g}" if isinstance(m[k], float) else f"{k} = {m[k]}" for k in keys))
+        print(f"  figure:  {figure}\n  metrics: {metrics}\n  log:     {log}")
     return 0
 
 
@@ -186,7 +220,17 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("function")
     e.add_argument("assignments", nargs="*", metavar="name=value")
     e.set_defaults(run=_cmd_eval)
-    d = sub.add_parser("demo", help="evaluate a few functions of every generated model")
+    sim = sub.add_parser("simulate", help="run a scenario on the truth plant; prints its metrics as one JSON object")
+    sim.add_argument("scenario", help="a scenario file, or the name of one in scenarios/")
+    sim.add_argument("--plot", metavar="FILE", help="write the figures (PNG) to FILE")
+    sim.add_argument("--csv", metavar="FILE", help="write the log (one row per control step) as CSV")
+    sim.add_argument("--npz", metavar="FILE", help="write the log, metrics and scenario as NPZ")
+    sim.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                     help="progress on stderr (default: for runs longer than 20000 steps)")
+    sim.set_defaults(run=_cmd_simulate)
+    d = sub.add_parser("demo", help="run the hard-surface scenario; write figures, metrics and log under out/")
+    d.add_argument("--all", action="store_true", help="every scenario in scenarios/, not only " + DEMO_SCENARIO)
+    d.add_argument("--out", metavar="DIR", help="output folder (default: out/ in the checkout)")
     d.set_defaults(run=_cmd_demo)
     fw = sub.add_parser("firmware", help="run the float32 C on an emulated Cortex-M4F; prints a JSON report")
     fw.add_argument("model")

@@ -1,0 +1,181 @@
+"""Scenario files (runtime/scenarios.py): validation like model files, docs, randomised scenarios."""
+import copy
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+from runtime.scenarios import (RANDOM_KINDS, ScenarioError, load_scenario, random_scenario, scenario_from_dict,
+                               schema_markdown)
+
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+
+BASE = {
+    "model": "hpa_iso",
+    "run": {"duration": 1.0, "control_rate": 1000.0, "plant_substeps": 20},
+    "human": {"stiffness": 300.0, "damping": 20.0,
+              "intent": {"kind": "sine", "amplitude": 0.02, "frequency": 0.5, "offset": 0.05}},
+}
+
+
+def _with(path, value):
+    """BASE with ``path`` ('section.key' or 'section.key.inner') set; value None deletes it."""
+    data = copy.deepcopy(BASE)
+    *parents, last = path.split(".")
+    table = data
+    for p in parents:
+        table = table.setdefault(p, {})
+    if value is None:
+        del table[last]
+    else:
+        table[last] = value
+    return data
+
+
+def test_every_model_has_a_free_and_a_wall_scenario():
+    names = {p.stem for p in SCENARIOS}
+    for model in ("hpa_iso", "hpa_adb"):
+        assert {f"{model}_free", f"{model}_wall"} <= names
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_shipped_scenarios_validate(path):
+    sc = load_scenario(path)
+    assert sc.model in ("hpa_iso", "hpa_adb") and sc.description
+    assert load_scenario(path.stem).data == sc.data  # a name in scenarios/ works too
+    if "wall" in path.stem:
+        assert sc.wall and sc.wall["position"] < sc.intent["offset"] + sc.intent["amplitude"]
+    else:
+        assert sc.wall is None
+
+
+def test_docs_table_is_the_schema():
+    assert schema_markdown() in (ROOT / "docs" / "scenarios.md").read_text()
+
+
+@pytest.mark.parametrize("path, value, expected", [
+    ("run.duration", -1.0, ["run.duration = -1.0", "(0, 3600] s"]),
+    ("run.control_rate", "fast", ["run.control_rate", "expected a number", "[100, 20000] Hz"]),
+    ("run.plant_substeps", 20.0, ["run.plant_substeps", "expected an integer"]),
+    ("run.plant_substeps", 30, ["run.plant_substeps = 30", "multiple of 20"]),
+    ("run.plant_substeps", 10, ["run.plant_substeps = 10", "100 us", "[20, 1000]"]),
+    ("run.duration", None, ["run.duration is missing", "(0, 3600] s"]),
+    ("run.speed", 3.0, ["unknown key run.speed", "control_rate, duration, plant_substeps, seed"]),
+    ("human.stiffness", -5.0, ["human.stiffness = -5.0", "[0, 10000] N/m"]),
+    ("human.intent.kind", "square", ["human.intent.kind = 'square'", "one of 'sine'"]),
+    ("human.intent.amplitude", None, ["human.intent.amplitude is missing"]),
+    ("human.intent", None, ["human.intent is missing"]),
+    ("wall.position", 0.06, ["wall.stiffness is missing"]),
+    ("controller.KP", -1.0, ["controller.KP = -1.0", "[0, 1e+07] N/m"]),
+    ("controller.gain", 1.0, ["unknown key controller.gain", "KP"]),
+    ("controller.E_min", 3.0, ["controller.E_min = 3.0", "below controller.E_max = 2.0"]),
+    ("plant.valve_lag", 2.0, ["plant.valve_lag = 2.0", "[0, 1] s"]),
+    ("plant.mass_mismatch", -3.4, ["plant.mass_mismatch = -3.4", "(-3.4, 1000] kg"]),
+    ("plant.supply_pressure_offset", -5e5, ["plant.supply_pressure_offset = -500000.0", "above ambient.Po"]),
+    ("plant.friction", 1.0, ["unknown key plant.friction", "friction_coulomb"]),
+    ("initial.position", 0.2, ["initial.position = 0.2", "[0, 0.1] m"]),
+    ("sensors", {"noise": 1.0}, ["unknown section or key [sensors]", "[plant]"]),
+    ("model", "hpa_nope", ["model = 'hpa_nope'", "hpa_adb, hpa_iso"]),
+])
+def test_a_bad_scenario_names_file_key_value_and_range(tmp_path, path, value, expected):
+    data = _with(path, value)
+    if path == "wall.position":
+        data["wall"] = {"position": 0.06, "damping": 10.0}
+    f = tmp_path / "bad.toml"
+    f.write_text(_toml(data))
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(f)
+    message = str(err.value)
+    assert str(f) in message
+    for part in expected:
+        assert part in message, (part, message)
+
+
+def test_invalid_toml_and_missing_file_are_scenario_errors(tmp_path):
+    f = tmp_path / "broken.toml"
+    f.write_text("model = \n")
+    with pytest.raises(ScenarioError, match="not valid TOML"):
+        load_scenario(f)
+    with pytest.raises(ScenarioError, match="no such scenario file.*hpa_iso_wall"):
+        load_scenario("hpa_nowhere")
+
+
+def _toml(data):
+    lines = []
+    for k, v in data.items():
+        if not isinstance(v, dict):
+            lines.append(f"{k} = {_value(v)}")
+    for k, v in data.items():
+        if isinstance(v, dict):
+            lines.append(f"[{k}]")
+            for kk, vv in v.items():
+                if isinstance(vv, dict):
+                    lines.append(f"{kk} = {{ " + ", ".join(f"{a} = {_value(b)}" for a, b in vv.items()) + " }")
+                else:
+                    lines.append(f"{kk} = {_value(vv)}")
+    return "\n".join(lines) + "\n"
+
+
+def _value(v):
+    if isinstance(v, str):
+        return f'"{v}"'
+    return repr(v)
+
+
+@pytest.mark.parametrize("kind", RANDOM_KINDS)
+def test_random_scenarios_sample_the_stated_ranges(kind):
+    rng = np.random.default_rng(11)
+    for _ in range(60):
+        sc = random_scenario(rng, "hpa_iso", kind)
+        h, p, c = sc.human, sc.plant, sc.controller
+        assert 2.0 <= c["rho"] <= 5.0
+        assert 2.0 <= p["friction_coulomb"] <= 6.0 and 0.002 <= p["valve_lag"] <= 0.005
+        assert 100.0 <= p["pressure_noise"] <= 500.0 and 0.05 <= p["force_noise"] <= 0.4
+        assert p["position_quantum"] in (0.0, 5e-6, 1e-5)
+        assert -0.3 <= p["mass_mismatch"] <= 0.5 and abs(p["supply_pressure_offset"]) <= 2e4
+        if kind in ("free", "wall", "release"):
+            assert 150.0 <= h["stiffness"] <= 500.0 and 10.0 <= h["damping"] <= 30.0
+        if kind in ("free", "wall"):
+            assert 0.02 <= sc.intent["amplitude"] <= 0.03 and 0.3 <= sc.intent["frequency"] <= 1.0
+        if kind == "wall":
+            w = sc.wall
+            assert 1e4 <= w["stiffness"] <= 2e5
+            reach = sc.intent["offset"] + sc.intent["amplitude"]
+            assert 0.005 <= reach - w["position"] <= 0.015  # the intent pushes into the wall
+        else:
+            assert sc.wall is None
+        if kind == "resist":  # a damper-like person against a driven motion: its port takes energy out
+            assert h["damping"] >= 40.0 and h["stiffness"] <= 100.0
+            assert 10.0 <= abs(sc.load_release["force"]) <= 40.0 and sc.load_release["time"] == 0.0
+            assert np.sign(sc.initial()["velocity"]) == np.sign(sc.load_release["force"])
+        if kind == "release":
+            assert 20.0 <= abs(sc.load_release["force"]) <= 60.0 and 1.0 <= sc.load_release["time"] <= 3.0
+            assert sc.intent["amplitude"] == 0.0
+
+
+def test_random_scenarios_are_reproducible_overridable_and_round_trip(tmp_path):
+    a = random_scenario(np.random.default_rng(5), "hpa_adb", "wall", duration=2.0)
+    b = random_scenario(np.random.default_rng(5), "hpa_adb", "wall", duration=2.0)
+    assert a.data == b.data and a.run["duration"] == 2.0
+    c = random_scenario(np.random.default_rng(5), "hpa_adb", "wall", controller={"KP": 100.0}, wall=None)
+    assert c.controller["KP"] == 100.0 and c.controller["rho"] == a.controller["rho"] and c.wall is None
+    f = tmp_path / "random.toml"
+    f.write_text(a.as_toml())
+    assert load_scenario(f).data == a.data
+    with pytest.raises(ValueError, match="free, wall, resist, release"):
+        random_scenario(np.random.default_rng(0), "hpa_iso", "unstable")
+    with pytest.raises(ScenarioError, match="controller.Mv = -1.0"):
+        random_scenario(np.random.default_rng(0), "hpa_iso", "free", controller={"Mv": -1.0})
+
+
+def test_scenario_defaults_and_plant_parameters():
+    sc = scenario_from_dict(_with("wall", {"position": 0.06, "stiffness": 1e5, "damping": 50.0}), "here")
+    init = sc.initial()
+    assert init["position"] == pytest.approx(0.05) and init["velocity"] == 0.0 and init["temperature"] == 293.15
+    p = sc.plant_parameters()
+    assert p == {"k_h": 300.0, "b_h": 20.0, "x_wall": 0.06, "k_wall": 1e5, "b_wall": 50.0}
+    free = scenario_from_dict(BASE, "here").plant_parameters()
+    assert free["k_wall"] == 0.0 and free["x_wall"] > 1.0  # no wall: no force anywhere in the stroke
+    sigma, q = scenario_from_dict(_with("plant", {"pressure_noise": 300.0, "position_quantum": 1e-5}),
+                                  "here").noise(("x", "xdot", "P1", "P2", "Fh"))
+    assert list(sigma) == [0.0, 0.0, 300.0, 300.0, 0.0] and list(q) == [1e-5, 0.0, 0.0, 0.0, 0.0]
