@@ -15,6 +15,9 @@ extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
 int main(void);
 void Reset_Handler(void);
 void Fault_Handler(void);
+/* A firmware defines SysTick_Handler to run the controller at a fixed rate (example_isr.c);
+ * without one, a SysTick interrupt is a fault. */
+void SysTick_Handler(void) __attribute__((weak, alias("Fault_Handler")));
 
 #define SCB_CPACR (*(volatile uint32_t *)0xE000ED88u) /* coprocessor access control */
 #define SCB_HFSR (*(volatile uint32_t *)0xE000ED2Cu)  /* hard fault status */
@@ -23,7 +26,7 @@ void Fault_Handler(void);
 
 /* Exceptions 1-15 of the ARMv7-M vector table; interrupts from 16 on are the chip's. The first
  * entry is the initial stack pointer. A timer interrupt handler (see docs/embedding.md) goes in
- * the SysTick slot or the chip's timer slot. */
+ * the SysTick slot or in the chip's timer slot. */
 __attribute__((section(".isr_vector"), used))
 const uintptr_t vector_table[16] = {
   (uintptr_t)&_estack,       /* initial SP */
@@ -38,7 +41,7 @@ const uintptr_t vector_table[16] = {
   (uintptr_t)Fault_Handler,  /* DebugMonitor */
   0,                         /* reserved */
   (uintptr_t)Fault_Handler,  /* PendSV */
-  (uintptr_t)Fault_Handler,  /* SysTick: the harness polls it and never enables its interrupt */
+  (uintptr_t)SysTick_Handler, /* SysTick (the harness polls it and never enables its interrupt) */
 };
 
 void Reset_Handler(void)

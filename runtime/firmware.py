@@ -199,75 +199,34 @@ ENVELOPE = {
 }
 
 
-# Closed loop the vector-input (controller) functions are replayed from: the truth plant with a
-# person whose intent moves sinusoidally across a wall, so the log holds free motion and contact.
-LOOP_SECONDS = 4.0
-LOOP_INTENT = {"centre": 0.05, "amplitude": 0.03, "hz": 0.7}  # m, m, Hz: x_h(t) of the person
-LOOP_PLANT = {"x_wall": 0.07, "k_wall": 5.0e4, "b_wall": 50.0}  # wall inside the intent's reach
-LOOP_START = {"x": 0.03, "xdot": 0.0, "P2": 3.0e5}  # plant_init, at the ambient temperature
+def closed_loop_log(model: str, generated_dir: Path = GENERATED_DIR) -> dict[str, np.ndarray] | None:
+    """Every input the controller saw in closed loop on the truth plant, one row per control step.
 
-
-def closed_loop_log(model: str, generated_dir: Path = GENERATED_DIR,
-                    seconds: float = LOOP_SECONDS) -> dict[str, np.ndarray] | None:
-    """Every input the controller saw in a closed loop on the truth plant, one row per control step.
-
-    Runs the host double build (``runtime.load``): ``plant_init``, then per step the plant's
-    outputs ``x, xdot, P1, P2, Fh`` as the measurement, ``controller_step`` with its default
-    parameters, ``plant_step`` with the command. Returns ``{"state", "meas", "params"}`` arrays
-    (the controller's input ports by name), or ``None`` when the model lacks any of the four
-    functions. The scenario is :data:`LOOP_INTENT` against the wall :data:`LOOP_PLANT`.
+    Runs each of the model's scenarios (``scenarios/*.toml`` naming ``model``: free motion and hard
+    contact) with :func:`runtime.simulate.simulate` (host double build, sensor noise and all) and
+    returns ``{"state", "meas", "params"}``: the controller state before each ``controller_step``
+    call, the measurement and the gains of that call, the scenarios one after the other. ``None``
+    when the model has no controller or no scenario.
     """
-    from .library import load
+    from .paths import SCENARIOS_DIR
+    from .scenarios import load_scenario
+    from .simulate import simulate
 
-    names = {f["name"]: f for f in _manifest(model, generated_dir)["functions"]}
-    needed = ("plant_init", "plant_step", "controller_init", CONTROLLER)
-    if not all(n in names for n in needed):
+    if CONTROLLER not in {f["name"] for f in _manifest(model, generated_dir)["functions"]}:
         return None
-    m = load(model, "double", generated_dir)
-
-    def defaults(fn, port):
-        return np.array(next(p for p in names[fn]["inputs"] if p["name"] == port)["defaults"], dtype=float)
-
-    def element(fn, port, name):
-        ports = names[fn]["inputs"] + names[fn]["outputs"]
-        return next(p for p in ports if p["name"] == port)["elements"].index(name)
-
-    plant_params = defaults("plant_step", "params")
-    for key, value in LOOP_PLANT.items():
-        plant_params[element("plant_step", "params", key)] = value
-    ctrl_params = defaults(CONTROLLER, "params")
-    dt = ctrl_params[element(CONTROLLER, "params", "dt")]
-    plant_params[element("plant_step", "params", "dt")] = dt
-    rest = plant_params.copy()
-    rest[element("plant_step", "params", "dt")] = 0.0  # dt = 0: the outputs of the given state
-    meas_names = next(p for p in names[CONTROLLER]["inputs"] if p["name"] == "meas")["elements"]
-    y_index = [element("plant_step", "y", n) for n in meas_names]
-
-    def intent(t):
-        return LOOP_INTENT["centre"] + LOOP_INTENT["amplitude"] * math.sin(2 * math.pi * LOOP_INTENT["hz"] * t)
-
-    plant = m["plant_step"].bind()
-    ctrl = m[CONTROLLER].bind()
-    env = np.array([intent(0.0), 0.0])
-    state = m["plant_init"](**LOOP_START, T=293.15, env=env, params=plant_params)["state"]
-    y = m["plant_step"](state=state, u_cmd=0.0, env=env, params=rest)["y"]
-    c_state = m["controller_init"](meas=y[y_index], params=ctrl_params)["state"]
-    log = {"state": [], "meas": [], "params": []}
-    for k in range(int(round(seconds / dt))):
-        meas = y[y_index]
-        for key, v in (("state", c_state), ("meas", meas), ("params", ctrl_params)):
-            log[key].append(np.array(v, dtype=float))
-        ctrl.inputs["state"][:], ctrl.inputs["meas"][:], ctrl.inputs["params"][:] = c_state, meas, ctrl_params
-        ctrl()
-        u = float(ctrl.outputs["u"][0])
-        c_state = ctrl.outputs["next_state"].copy()
-        plant.inputs["state"][:], plant.inputs["u_cmd"][:] = state, u
-        plant.inputs["env"][:], plant.inputs["params"][:] = [intent((k + 1) * dt), 0.0], plant_params
-        plant()
-        state, y = plant.outputs["next_state"].copy(), plant.outputs["y"].copy()
-        if not (np.all(np.isfinite(state)) and np.all(np.isfinite(c_state))):
-            raise FirmwareError(f"{model}: closed loop not finite at step {k}")
-    return {k: np.array(v) for k, v in log.items()}
+    scenarios = [sc for sc in (load_scenario(p) for p in sorted(Path(SCENARIOS_DIR).glob("*.toml")))
+                 if sc.model == model]
+    if not scenarios:
+        return None
+    parts: dict[str, list[np.ndarray]] = {"state": [], "meas": [], "params": []}
+    for sc in scenarios:
+        result = simulate(sc, progress=False, generated_dir=Path(generated_dir))
+        log, ctrl = result.log, result.extra["controller"]
+        after = np.column_stack([log[f"state_{n}"] for n in ctrl.state_names])
+        parts["state"].append(np.vstack([result.extra["controller_init_state"], after[:-1]]))
+        parts["meas"].append(np.column_stack([log[f"meas_{n}"] for n in ctrl.meas_names]))
+        parts["params"].append(np.tile(ctrl.params, (len(log), 1)))
+    return {k: np.vstack(v) for k, v in parts.items()}
 
 
 def trajectory_inputs(function: dict, log: dict[str, np.ndarray] | None, n: int = N_VECTORS) -> np.ndarray:

@@ -240,3 +240,30 @@ def test_cli_unknown_function_is_a_usage_error():
                           capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 2
     assert "valve_flow" in proc.stderr  # lists the valid names
+
+
+def test_timer_interrupt_example_runs_the_controller_at_1khz(tmp_path):
+    """firmware/example_isr.c (the pattern docs/embedding.md describes): SysTick at 1 kHz runs
+    controller_step in the interrupt handler; 200 steps, every command finite, each handler far
+    inside its period, and no errno data linked."""
+    _require_toolchain()
+    gen = ROOT / "generated" / "hpa_iso"
+    flags = [*fw.TARGET_FLAGS, *fw.OBJECT_FLAGS]
+    objs = []
+    for src, extra in ((gen / "hpa_iso_f32.c", ["-include", str(fw.MATH_HEADER)]),
+                       (fw.FIRMWARE_DIR / "example_isr.c", []), (fw.FIRMWARE_DIR / "startup.c", [])):
+        o = tmp_path / (src.stem + ".o")
+        subprocess.run(["arm-none-eabi-gcc", *flags, *extra, f"-I{fw.FIRMWARE_DIR}", f"-I{gen}", "-c", str(src),
+                        "-o", str(o)], check=True, cwd=tmp_path)
+        objs.append(str(o))
+    elf = tmp_path / "example.elf"
+    subprocess.run(["arm-none-eabi-gcc", *fw.TARGET_FLAGS, "-nostartfiles", "-T", str(fw.LINKER_SCRIPT),
+                    "-Wl,--gc-sections", *objs, "-lm", "-lc", "-lgcc", "-o", str(elf)], check=True)
+    code, text = fw.run_qemu(elf, timeout=60)
+    fields = dict(item.split("=") for item in text.split("example", 1)[1].split())
+    assert code == 0, text
+    assert int(fields["steps"]) == 200 and int(fields["not_finite"]) == 0
+    assert 0 < int(fields["slowest_ticks"]) < int(fields["period_ticks"]) // 10
+    assert "impure_data" not in [line.split()[-1] for line in
+                                 subprocess.run(["arm-none-eabi-nm", str(elf)], capture_output=True,
+                                                text=True).stdout.splitlines()]
