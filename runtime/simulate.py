@@ -24,7 +24,7 @@ after controller call ``k`` (diag ``xv``, ``xv_dot`` are already those of ``t_k+
 
 ``virtual_pending`` (the controller state ``beta Fa (xv_k+1 - xv_k)``) puts the tank at the same
 instant as the virtual inertia's kinetic energy; without it ``D_acc`` would carry one step's
-virtual exchange (~0.03 J).
+virtual exchange (tests/test_simulate.py::test_energy_bookkeeping_closes_on_the_closed_loop).
 """
 from __future__ import annotations
 
