@@ -328,6 +328,9 @@ def _cross_checks(d: dict, where: str, model, manifest: dict) -> None:
         raise ScenarioError(f"{where}: {key} = {value!r}: {rule}")
 
     run = d["run"]
+    if run["duration"] * run["control_rate"] < 1.0:
+        fail("run.duration", run["duration"], f"allowed range [{1.0 / run['control_rate']:g}, 3600] s: at least "
+             "one control period")
     h = 1.0 / (run["control_rate"] * run["plant_substeps"])
     if not SUBSTEP_RANGE[0] <= h <= SUBSTEP_RANGE[1]:
         lo = math.ceil(1.0 / (run["control_rate"] * SUBSTEP_RANGE[1]))

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from .library import CompiledModel, load
-from .scenarios import Scenario, ScenarioError, built_in_substeps, controller_defaults
+from .scenarios import Scenario, ScenarioError, controller_defaults
 
 MAGIC = 6755399441055744.0  # 1.5 * 2**52: (v + MAGIC) - MAGIC is v rounded to an integer (|v| < 2**51), NaN-safe
 PROGRESS_EVERY = 2.0  # s of wall time between progress lines on stderr

@@ -60,6 +60,7 @@ def test_docs_table_is_the_schema():
     ("run.plant_substeps", 30, ["run.plant_substeps = 30", "multiple of 20"]),
     ("run.plant_substeps", 10, ["run.plant_substeps = 10", "100 us", "[20, 1000]"]),
     ("run.duration", None, ["run.duration is missing", "(0, 3600] s"]),
+    ("run.duration", 1e-4, ["run.duration = 0.0001", "[0.001, 3600] s", "one control period"]),
     ("run.speed", 3.0, ["unknown key run.speed", "control_rate, duration, plant_substeps, seed"]),
     ("human.stiffness", -5.0, ["human.stiffness = -5.0", "[0, 10000] N/m"]),
     ("human.intent.kind", "square", ["human.intent.kind = 'square'", "one of 'sine'"]),
