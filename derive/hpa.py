@@ -143,26 +143,54 @@ def _stage1(d: Design, xE, xE_dot, f, f_dot, Fa, prm):
     return Fad, Fad_dot
 
 
-def _closest_feasible(target_ub, rhs, gam_plus, gam_minus, ub_lo, ub_hi):
-    """Mean opening closest to ``target_ub`` in ``[ub_lo, ub_hi]`` with ``gamma1(sign ub) ub <= rhs``.
+def _committed_power(cmd, u_valve, g_plus, g_minus, alpha, hold, lag_ratio):
+    """Air power of one step at command ``cmd`` plus, spread over the step, the energy the lagging
+    valve still delivers after it (closing exponentially from where the step leaves it).
 
-    On each branch the constraint is linear in ``ub``, so the feasible set is an interval; returns
-    ``(ub, feasible)``."""
-    def branch(gam, lo, hi):
-        safe = ca.if_else(ca.fabs(gam) > 1e-12, gam, 1.0)
-        limit = rhs / safe
-        lo2 = ca.if_else(gam < -1e-12, ca.fmax(lo, limit), lo)
-        hi2 = ca.if_else(gam > 1e-12, ca.fmin(hi, limit), hi)
-        # gam ~ 0: feasible iff rhs >= 0
-        empty = ca.logic_or(lo2 > hi2, ca.logic_and(ca.fabs(gam) <= 1e-12, rhs < 0))
-        point = ca.fmin(ca.fmax(target_ub, lo2), hi2)
-        dist = ca.if_else(empty, BIG, ca.fabs(point - target_ub))
-        return point, dist
+    The mean opening over the step is ``(1 - alpha) cmd + alpha u_v`` and the opening at its end
+    ``(1 - hold) cmd + hold u_v``; the tail delivers ``gamma1 u_end tau_v``. With a constant
+    ``gamma1`` the total is ``gamma1 (cmd dt + u_v tau_v)``: the step's own energy and everything
+    the open valve has committed. ``lag_ratio = tau_v/dt``."""
+    mean = (1 - alpha) * cmd + alpha * u_valve
+    end = (1 - hold) * cmd + hold * u_valve
+    return (ca.if_else(mean >= 0, g_plus, g_minus) * mean
+            + lag_ratio * ca.if_else(end >= 0, g_plus, g_minus) * end)
 
-    p_plus, d_plus = branch(gam_plus, ca.fmax(ub_lo, 0.0), ub_hi)
-    p_minus, d_minus = branch(gam_minus, ub_lo, ca.fmin(ub_hi, 0.0))
-    plus = d_plus <= d_minus
-    return ca.if_else(plus, p_plus, p_minus), ca.fmin(d_plus, d_minus) < BIG
+
+def _closest_feasible(target, rhs, power, kinks, u_max):
+    """Command in ``[-u_max, u_max]`` closest to ``target`` with ``power(cmd) <= rhs``.
+
+    ``power`` is piecewise linear in the command with its kinks at ``kinks`` (where the mean and
+    the end-of-step openings change sign), so the feasible set is a union of at most three
+    intervals, each found exactly. Returns ``(cmd, feasible, least)`` where ``least`` is the
+    command of least power (a piece end), for when nothing is feasible."""
+    k1 = ca.fmin(ca.fmax(ca.fmin(kinks[0], kinks[1]), -u_max), u_max)
+    k2 = ca.fmin(ca.fmax(ca.fmax(kinks[0], kinks[1]), -u_max), u_max)
+    ends = [(-u_max, k1), (k1, k2), (k2, u_max)]
+    best, best_dist = ca.SX(0.0), ca.SX(BIG)
+    for lo, hi in ends:
+        p_lo, p_hi = power(lo), power(hi)
+        width = hi - lo
+        slope = ca.if_else(width > 1e-15 * u_max, (p_hi - p_lo) / ca.fmax(width, 1e-300), 0.0)
+        # on [lo, hi]: power(c) = p_lo + slope (c - lo) <= rhs
+        limit = lo + (rhs - p_lo) / ca.if_else(ca.fabs(slope) > 0, slope, 1.0)
+        lo2 = ca.if_else(slope < 0, ca.fmax(lo, limit), lo)
+        hi2 = ca.if_else(slope > 0, ca.fmin(hi, limit), hi)
+        empty = ca.logic_or(lo2 > hi2, ca.logic_and(slope == 0, p_lo > rhs))
+        point = ca.fmin(ca.fmax(target, lo2), hi2)
+        dist = ca.if_else(empty, BIG, ca.fabs(point - target))
+        better = dist < best_dist
+        best = ca.if_else(better, point, best)
+        best_dist = ca.if_else(better, dist, best_dist)
+    candidates = [-u_max, k1, k2, u_max]
+    least = candidates[0]
+    least_power = power(least)
+    for c in candidates[1:]:
+        pc = power(c)
+        lower = pc < least_power
+        least = ca.if_else(lower, c, least)
+        least_power = ca.if_else(lower, pc, least_power)
+    return best, best_dist < BIG, least
 
 
 def _measurement_ok(d: Design, m):
@@ -245,31 +273,32 @@ def _step(d: Design, s, m_raw, prm):
     u_des = ca.fmin(ca.fmax(u_raw, -d.u_max), d.u_max)
     saturated = ca.fabs(u_raw) > d.u_max
 
-    # bound on the lag-predicted mean opening over the next step (THEORY §6.3 item 2)
+    # bound on the energy the valve delivers for this command, lag tail included (THEORY §6.3
+    # item 2, extended: see docs/theory.md "The flywheel bound and the valve lag")
     hold = ca.exp(-dt / prm["tau_v"])
     alpha = prm["tau_v"] / dt * (1 - hold)  # weight of the present valve opening in the step mean
+    lag_ratio = prm["tau_v"] / dt
     u_valve = s["u_valve"]
-
-    def mean_opening(cmd):
-        return (1 - alpha) * cmd + alpha * u_valve
-
-    ub_lo, ub_hi = mean_opening(-d.u_max), mean_opening(d.u_max)
     g1_plus = fp1 * Phi1 - fp2 * Phi2  # gamma1 on each branch: air power per unit opening
     g1_minus = fm1 * Phi1 - fm2 * Phi2
+
+    def power(cmd):
+        return _committed_power(cmd, u_valve, g1_plus, g1_minus, alpha, hold, lag_ratio)
+
+    kinks = (-alpha * u_valve / (1 - alpha), -hold * u_valve / (1 - hold))  # mean / end opening = 0
     avail = (E_f - prm["E_min"]) / dt
-    target = mean_opening(u_des)
-    ub_1, feasible_1 = _closest_feasible(target, avail + Fa * xv_dot, g1_plus, g1_minus, ub_lo, ub_hi)
-    ub_0, feasible_0 = _closest_feasible(target, avail, g1_plus, g1_minus, ub_lo, ub_hi)
-    # neither: the opening that takes the least power (an end or closed), valve decoupled
-    candidates = [ub_lo, ca.fmin(ca.fmax(0.0, ub_lo), ub_hi), ub_hi]
-    powers = [ca.if_else(c >= 0, g1_plus, g1_minus) * c for c in candidates]
-    ub_least = ca.if_else(powers[0] <= ca.fmin(powers[1], powers[2]), candidates[0],
-                          ca.if_else(powers[1] <= powers[2], candidates[1], candidates[2]))
+    # the virtual exchange the tank will be credited with is beta Fa (xv_{k+1} - xv_k)/dt, i.e. at
+    # the trapezoidal mid-step virtual velocity, not at xv'_k (they differ by dt Fa/(2 Mv), which
+    # dominates the prediction error for a light virtual inertia)
+    xv_dot_mid = xv_dot + 0.5 * dt * (prm["rho"] * f - Fa) / prm["Mv"]
+    cmd_1, feasible_1, _ = _closest_feasible(u_des, avail + Fa * xv_dot_mid, power, kinks, d.u_max)
+    cmd_0, feasible_0, least = _closest_feasible(u_des, avail, power, kinks, d.u_max)
     beta = ca.if_else(feasible_1, 1.0, 0.0)
-    ub = ca.if_else(feasible_1, ub_1, ca.if_else(feasible_0, ub_0, ub_least))
-    limited = ca.logic_and(feasible_1, ca.fabs(ub_1 - target) > 1e-15 * d.u_max)
-    u_cmd = ca.fmin(ca.fmax((ub - alpha * u_valve) / (1 - alpha), -d.u_max), d.u_max)
-    p_x = ca.if_else(ub >= 0, g1_plus, g1_minus) * ub - beta * Fa * xv_dot
+    # neither (tank below its reserve): the command of least committed energy, virtual decoupled
+    u_cmd = ca.if_else(feasible_1, cmd_1, ca.if_else(feasible_0, cmd_0, least))
+    limited = ca.logic_and(feasible_1, ca.fabs(cmd_1 - u_des) > 1e-15 * d.u_max)
+    mean = (1 - alpha) * u_cmd + alpha * u_valve
+    p_x = ca.if_else(mean >= 0, g1_plus, g1_minus) * mean - beta * Fa * xv_dot_mid
 
     # virtual inertia (trapezoidal, so its kinetic energy changes by exactly (rho f - beta Fa) dxv)
     xv_dot_next = xv_dot + dt * (prm["rho"] * f - beta * Fa) / prm["Mv"]

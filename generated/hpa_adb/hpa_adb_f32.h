@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     3f1047fa48513a4c155343702a32ebe72350045052360dc0ac594bae32928daf
- * generator hash: 8789e837792db9222aed46d3b2a4b537db9b299d5af080d6f6b153a4a1364730
+ * generator hash: 363b1d27ee711d7abc76a178d19897463adeae6b3b26209dc7b084f33628d2eb
  * Arithmetic operations per function:
  *   valve_flow                       39
  *   valve_flows                     132
@@ -19,7 +19,7 @@
  *   port_gains                      990
  *   energy_rates                    875
  *   controller_init                 389
- *   controller_step                1452
+ *   controller_step                1635
  *   design_flows                    173
  */
 /* ========================================================================================== */
@@ -265,10 +265,10 @@ int hpa_adb_f32_controller_init(const float *in, float *out);
 /* hpa_adb_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[13] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed)
- *   operations: 1452 (add 380, mul 380, div 100, sqrt 8, transcendental 73, compare 284, select 227) */
+ *   operations: 1635 (add 436, mul 398, div 107, sqrt 8, transcendental 73, compare 337, select 276) */
 #define HPA_ADB_F32_CONTROLLER_STEP_N_IN 29
 #define HPA_ADB_F32_CONTROLLER_STEP_N_OUT 34
-#define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 136  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 126  /* scalar temporaries on the stack */
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

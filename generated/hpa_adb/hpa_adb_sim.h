@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     3f1047fa48513a4c155343702a32ebe72350045052360dc0ac594bae32928daf
- * generator hash: 8789e837792db9222aed46d3b2a4b537db9b299d5af080d6f6b153a4a1364730
+ * generator hash: 363b1d27ee711d7abc76a178d19897463adeae6b3b26209dc7b084f33628d2eb
  * Arithmetic operations per function:
  *   plant_step                    18992
  *   plant_init                       69

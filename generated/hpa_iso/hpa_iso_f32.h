@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     7123bd974fdadc2fc7fc44abc9899dd7d0e0be1beb0d5824ad87ce9c44d87cf0
- * generator hash: 8789e837792db9222aed46d3b2a4b537db9b299d5af080d6f6b153a4a1364730
+ * generator hash: 363b1d27ee711d7abc76a178d19897463adeae6b3b26209dc7b084f33628d2eb
  * Arithmetic operations per function:
  *   valve_flow                       39
  *   valve_flows                     132
@@ -19,7 +19,7 @@
  *   port_gains                      233
  *   energy_rates                    111
  *   controller_init                 139
- *   controller_step                 929
+ *   controller_step                1112
  *   design_flows                    159
  */
 /* ========================================================================================== */
@@ -265,10 +265,10 @@ int hpa_iso_f32_controller_init(const float *in, float *out);
 /* hpa_iso_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[13] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed)
- *   operations: 929 (add 275, mul 212, div 54, sqrt 6, transcendental 21, compare 194, select 167) */
+ *   operations: 1112 (add 331, mul 230, div 61, sqrt 6, transcendental 21, compare 247, select 216) */
 #define HPA_ISO_F32_CONTROLLER_STEP_N_IN 29
 #define HPA_ISO_F32_CONTROLLER_STEP_N_OUT 34
-#define HPA_ISO_F32_CONTROLLER_STEP_N_WORK 121  /* scalar temporaries on the stack */
+#define HPA_ISO_F32_CONTROLLER_STEP_N_WORK 112  /* scalar temporaries on the stack */
 #define HPA_ISO_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ISO_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ISO_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1
