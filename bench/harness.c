@@ -5,7 +5,7 @@
  *    build of the model and times `pneupass_bench_loop` on the runtime's function pointers, in the
  *    benchmark's Python process;
  *  - as an executable (-DPNEUPASS_BENCH_MAIN, linked with the model's C and a generated table of its
- *    functions) run under `valgrind --tool=callgrind --toggle-collect=<model>_*`, so that only
+ *    functions) run under `valgrind --tool=callgrind --toggle-collect=<symbol>` (each function), so that only
  *    instructions inside the generated functions (and the libm calls they make) are counted; one
  *    callgrind dump per function, taken with client requests.
  */

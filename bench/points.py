@@ -5,6 +5,12 @@ draw uniformly from the rig's normal operating range for their unit (THEORY §6.
 1.2 and 5.5 bar, positions inside the stroke, valve openings of both signs), so timings reflect the
 branches a running controller takes; they are not the envelope tests' extremes. Elements named like
 a known quantity (``P1``, ``x``, ``u`` ...) use that quantity's range whatever the port's unit.
+
+A ``state`` input is made consistent with the other inputs when the model has an initialiser
+(``controller_init`` for ``controller_step``, ``plant_init`` for ``plant_step``: a function with a
+``state`` output of the same size): the state is the initialiser's output at the sampled inputs,
+advanced ``SETTLE_STEPS`` calls of the function itself (its ``next_state`` fed back), as a running
+controller or plant would hold it.
 """
 from __future__ import annotations
 
@@ -33,7 +39,12 @@ ELEMENT_UNITS = {
     "P": "Pa", "T": "K", "x": "m", "xv": "m", "xE": "m", "v": "m/s", "xdot": "m/s", "xvdot": "m/s",
     "u": "m^2", "m": "kg", "mdot": "kg/s", "F": "N", "Fh": "N", "Fa": "N", "Fad": "N", "f": "N",
     "fdot": "N/s", "E": "J", "Ef": "J", "E_f": "J", "W": "J",
+    # controller state (derive/hpa.py) and plant state/environment (derive/plant.py)
+    "xv_dot": "m/s", "f_dot": "N/s", "W_prev": "J", "Fa_prev": "N", "x_prev": "m", "virtual_pending": "J",
+    "u_valve": "m^2", "xdot_f": "m/s", "W_h": "J", "W_env": "J", "W_stop": "J", "D_fric": "J",
+    "Q_wall": "J", "H_in": "J", "x_h": "m", "F_ext": "N",
 }
+SETTLE_STEPS = 3  # steps a state is advanced from its initialiser before it is used as a point
 # (function, port or element) -> (low, high), where a function means a narrower range
 OVERRIDES = {
     ("valve_flow", "u"): ("0 u_max", "0.5 u_max"),
@@ -68,3 +79,51 @@ def sample(function: dict, model, n: int, rng: np.random.Generator) -> np.ndarra
             lo, hi = _range(function["name"], name, unit, model)
             out[:, offset + k] = rng.uniform(lo, hi, size=n)
     return out
+
+
+def _initialiser(functions: dict, info: dict):
+    """The manifest function whose only output is ``info``'s ``state`` input (``X_init`` for ``X_step``)."""
+    state = next((p for p in info["inputs"] if p["name"] == "state"), None)
+    if state is None:
+        return None
+    stem = info["name"].rsplit("_", 1)[0]
+    for other in sorted(functions.values(), key=lambda f: f.name != f"{stem}_init"):
+        outs = [p for p in other.info["outputs"] if p["name"] == "state"]
+        if other.name != info["name"] and outs and outs[0]["shape"] == state["shape"]:
+            return other
+    return None
+
+
+def operating_points(compiled_model, info: dict, model, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``sample`` with a consistent ``state`` where the model has an initialiser (see the module doc).
+
+    The initialiser's inputs that the function also takes get the function's sampled values; the
+    others (e.g. ``plant_init``'s initial pressure) are sampled for it the same way.
+    """
+    points = sample(info, model, n, rng)
+    init = _initialiser(compiled_model.functions, info)
+    if init is None:
+        return points
+    ports = {p["name"]: p for p in info["inputs"]}
+    state = ports["state"]
+    init_points = sample(init.info, model, n, rng)
+    out_state = next(p for p in init.info["outputs"] if p["name"] == "state")
+    fn = compiled_model[info["name"]]
+    feedback = next((p for p in info["outputs"] if p["name"] == "next_state"), None)
+    b_init, b_step = init.bind(), fn.bind()
+    s0, s1 = state["offset"], state["offset"] + state["shape"][0]
+    for row, init_row in zip(points, init_points):
+        b_init.input[:] = init_row
+        for p in init.info["inputs"]:
+            q = ports.get(p["name"])
+            if q is not None and q["shape"] == p["shape"]:
+                b_init.input[p["offset"]:p["offset"] + p["shape"][0]] = row[q["offset"]:q["offset"] + q["shape"][0]]
+        out = b_init()
+        row[s0:s1] = out[out_state["offset"]:out_state["offset"] + out_state["shape"][0]]
+        if feedback is None:
+            continue
+        for _ in range(SETTLE_STEPS):
+            b_step.input[:] = row
+            out = b_step()
+            row[s0:s1] = out[feedback["offset"]:feedback["offset"] + feedback["shape"][0]]
+    return points

@@ -7,7 +7,7 @@ Per generated function (``valve_flow``, ``actuator_energy``, ``force_error_energ
 ``c_ns``            the generated C called in a C loop (bench/harness.c, built as a shared
                     library and handed the runtime's own function pointers); clock_gettime
 ``c_instructions``  x86 instructions per call, libm included: the harness built as an
-                    executable under ``valgrind --tool=callgrind --toggle-collect=<model>_*``
+                    executable under ``valgrind --tool=callgrind --toggle-collect=<symbol>``
 ``runtime_ns``      ``runtime.library.CFunction.bind()`` buffers, ``BoundCall()`` in a Python
                     loop (ctypes, no conversion); time.perf_counter_ns
 ``casadi_vm_call_ns`` ``spec.casadi_function()`` called from Python with prebuilt DM arguments
@@ -18,9 +18,9 @@ Per generated function (``valve_flow``, ``actuator_energy``, ``force_error_energ
 
 The sympy expression is the spec's own (``sympy_outputs``) or, for functions built in CasADi,
 the SX function translated back (:mod:`bench.sx_to_sympy`). Every method is timed once per round,
-back to back, for ``rounds`` rounds; each figure is the median over rounds, and each ratio
-(``ratios``: method / C) the median of the per-round ratios, so a ratio compares two figures taken
-moments apart under the same machine load. Before timing, the outputs of every method are compared
+back to back, for ``rounds`` short rounds; each figure is the least over the rounds (the machine
+is shared, and a round that lost the CPU is only ever slower), and each ratio (``ratios``:
+method / C) divides two such figures of the same rounds. Before timing, the outputs of every method are compared
 with the C at the benchmark points (``agreement``), so the figures belong to the same function.
 
 Also: the closed-loop simulation (real-time factor, Python overhead per control step above the C
@@ -53,10 +53,11 @@ HARNESS_C = BENCH_DIR / "harness.c"
 
 # the functions the issue names: reported for every model, "not yet generated" while missing
 REQUIRED = ("valve_flow", "actuator_energy", "force_error_energy", "controller_step")
+LOOP_FUNCTIONS = ("plant_step",)  # also timed in --quick: the loop overhead subtracts its C time
 METHODS = ("c", "runtime", "casadi_vm_call", "casadi_vm_map", "lambdify", "numpy_vector")
 TOOLS = {
     "c_ns": "C loop in bench/harness.c (shared library, runtime's function pointer), clock_gettime(CLOCK_MONOTONIC)",
-    "c_instructions": "valgrind --tool=callgrind --toggle-collect=<model>_* on bench/harness.c built as an executable; Ir per call, libm included",
+    "c_instructions": "valgrind --tool=callgrind --toggle-collect=<each function symbol> on bench/harness.c built as an executable; Ir per call, libm included",
     "runtime_ns": "runtime.library.CFunction.bind() -> BoundCall() in a Python for loop; time.perf_counter_ns",
     "casadi_vm_call_ns": "casadi.Function (SX VM) called from Python with prebuilt DM arguments; time.perf_counter_ns",
     "casadi_vm_map_ns": "casadi.Function.map(N) called once on N points, per point; time.perf_counter_ns",
@@ -78,8 +79,8 @@ class Settings:
     every_function: bool  # also the manifest's functions beyond REQUIRED
 
 
-FULL = Settings(rounds=9, block_s=0.04, n_points=256, n_vector=10000, callgrind_calls=2000, every_function=True)
-QUICK = Settings(rounds=3, block_s=0.008, n_points=32, n_vector=1000, callgrind_calls=200, every_function=False)
+FULL = Settings(rounds=15, block_s=0.01, n_points=256, n_vector=10000, callgrind_calls=2000, every_function=True)
+QUICK = Settings(rounds=7, block_s=0.003, n_points=32, n_vector=1000, callgrind_calls=200, every_function=False)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -105,67 +106,104 @@ def _flat_symbols(spec) -> list:
     return out
 
 
-def sympy_expressions(spec) -> tuple[list, list, str]:
-    """``(input symbols, output expressions, where they come from)``, flat, in port order."""
+def lambdify_spec(spec):
+    """``sympy.lambdify`` (NumPy, cse) of the spec's own sympy expressions: flat inputs -> list of flat outputs."""
     import sympy as sp
 
-    if spec.sympy_outputs is not None:
-        exprs = []
-        for p in spec.outputs:
-            e = spec.sympy_outputs[p.name]
-            exprs.extend(list(e) if isinstance(e, sp.MatrixBase) else [e])
-        return _flat_symbols(spec), exprs, "spec sympy_outputs"
-    from .sx_to_sympy import to_sympy
+    exprs = []
+    for p in spec.outputs:
+        e = spec.sympy_outputs[p.name]
+        exprs.extend(list(e) if isinstance(e, sp.MatrixBase) else [e])
+    return sp.lambdify(_flat_symbols(spec), exprs, modules="numpy", cse=True)
 
-    ins, outs = to_sympy(spec.casadi_function())
-    return [s for group in ins for s in group], [e for group in outs for e in group], \
-        "CasADi SX translated back (bench/sx_to_sympy.py)"
+
+def lambdify_translated(spec):
+    """The same for the CasADi SX function translated back to sympy (bench/sx_to_sympy.py)."""
+    from . import sx_to_sympy
+
+    return sx_to_sympy.lambdify(sx_to_sympy.to_sympy(spec.casadi_function()))
+
+
+def _stack(values, n: int) -> np.ndarray:
+    return np.column_stack([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in values])
+
+
+def _relative_difference(values: np.ndarray, reference: np.ndarray) -> float:
+    finite = np.all(np.isfinite(reference), axis=1)
+    scale = np.maximum(np.max(np.abs(reference[finite]), axis=0, initial=0.0), 1e-300)
+    d = np.abs(values[finite] - reference[finite]) / scale
+    return float(np.max(d, initial=0.0)) if np.all(np.isfinite(d)) else math.inf
 
 
 class FunctionBench:
     """All methods for one generated function, with their inputs prepared once."""
 
     def __init__(self, compiled_model, model, spec, settings: Settings, harness: ctypes.CDLL,
-                 rng: np.random.Generator):
+                 rng: np.random.Generator, methods: tuple[str, ...] = METHODS):
         import casadi as ca
-        import sympy as sp
 
-        from .points import sample
+        from .points import operating_points
 
         self.name = spec.name
         self.settings = settings
+        self.methods = methods
         self.cfunction = compiled_model[spec.name]
         info = self.cfunction.info
         self.n_in, self.n_out = info["n_in"], info["n_out"]
         P, N = settings.n_points, settings.n_vector
-        self.points = np.ascontiguousarray(sample(info, model, P, rng))
+        self.points = np.ascontiguousarray(operating_points(compiled_model, info, model, P, rng))
         self.vector_points = self.points[np.arange(N) % P]
         self.c_out = np.zeros((P, self.n_out))
         self._harness = harness
         lib = ctypes.CDLL(str(compiled_model.library_path))  # the runtime's own build (same handle)
-        self._fn_ptr = ctypes.cast(getattr(lib, compiled_model.manifest["flavours"]["double"]["prefix"] + spec.name),
-                                   ctypes.c_void_p).value
+        self.symbol = c_symbol(compiled_model, info)
+        self._fn_ptr = ctypes.cast(getattr(lib, self.symbol), ctypes.c_void_p).value
         # runtime: one bound call per point, its inputs written once
         self.bound = []
         for row in self.points:
             b = self.cfunction.bind()
             b.input[:] = row
             self.bound.append(b)
-        # CasADi VM
         self.casadi = spec.casadi_function()
+        self.c_vector_out = np.zeros((N, self.n_out))
+        harness.pneupass_bench_loop(self._fn_ptr, self.vector_points.ctypes.data, self.n_in,
+                                    self.c_vector_out.ctypes.data, self.n_out, N, N)
+        self.sympy_source = None
+        self.lambdify_build_s = None
+        if set(methods) <= {"c", "runtime"}:
+            return
+        # CasADi VM
         sizes = [p.size for p in spec.inputs]
         offsets = np.cumsum([0] + sizes)
         self.vm_args = [[ca.DM(row[offsets[i]:offsets[i + 1]]) for i in range(len(sizes))] for row in self.points]
         self.vm_map = self.casadi.map(N)
         self.map_args = [ca.DM(self.vector_points[:, offsets[i]:offsets[i + 1]].T) for i in range(len(sizes))]
-        # sympy lambdify
-        t0 = time.perf_counter()
-        symbols, exprs, self.sympy_source = sympy_expressions(spec)
-        self.lambdified = sp.lambdify(symbols, exprs, modules="numpy", cse=True)
-        self.lambdify_build_s = time.perf_counter() - t0
+        # sympy lambdify: the spec's expression when NumPy can evaluate it, else the SX translated back
         self.scalar_rows = [tuple(float(v) for v in row) for row in self.points]
         self.columns = [np.ascontiguousarray(self.vector_points[:, k]) for k in range(self.n_in)]
-        self.sympy_operations = sum(sp.count_ops(e) for e in exprs) if len(exprs) < 64 else None
+        t0 = time.perf_counter()
+        self.sympy_source = "CasADi SX translated back (bench/sx_to_sympy.py)"
+        if spec.sympy_outputs is not None:
+            self.lambdified = lambdify_spec(spec)
+            problem = self._lambdify_problem()
+            if problem is None:
+                self.sympy_source = "spec sympy_outputs"
+            else:
+                self.sympy_source += f"; the spec's sympy expression is not usable with NumPy: {problem}"
+        if self.sympy_source != "spec sympy_outputs":
+            self.lambdified = lambdify_translated(spec)
+        self.lambdify_build_s = time.perf_counter() - t0
+
+    def _lambdify_problem(self) -> str | None:
+        """Why the lambdified function cannot stand for the C (None if it can)."""
+        try:
+            vector = _stack(self.lambdified(*self.columns), self.settings.n_vector)
+            scalar = np.array([[float(v) for v in self.lambdified(*r)] for r in self.scalar_rows[:4]])
+        except Exception as exc:  # noqa: BLE001 - any failure of generated code is the finding
+            return f"{type(exc).__name__}: {str(exc)[:200]}"
+        difference = max(_relative_difference(vector, self.c_vector_out),
+                         _relative_difference(scalar, self.c_vector_out[:len(scalar)]))
+        return None if difference <= 1e-9 else f"differs from the C by {difference:.1e} (relative)"
 
     # each returns (elapsed ns, points evaluated) for `reps` repetitions
     def c(self, reps: int) -> tuple[float, int]:
@@ -215,15 +253,13 @@ class FunctionBench:
     def outputs(self) -> dict[str, np.ndarray]:
         """Every method's outputs at the vector points, ``(N, n_out)``."""
         N = self.settings.n_vector
-        out = {}
-        c = np.zeros((N, self.n_out))
-        self._harness.pneupass_bench_loop(self._fn_ptr, self.vector_points.ctypes.data, self.n_in,
-                                          c.ctypes.data, self.n_out, N, N)
-        out["c"] = c
+        out = {"c": self.c_vector_out}
         rt = np.zeros((len(self.points), self.n_out))
         for k, b in enumerate(self.bound):
             rt[k] = b()
         out["runtime"] = rt[np.arange(N) % len(self.points)]
+        if "casadi_vm_map" not in self.methods:
+            return out
         res = self.vm_map(*self.map_args)
         res = res if isinstance(res, (list, tuple)) else [res]
         out["casadi_vm_map"] = np.vstack([np.asarray(r) for r in res]).T
@@ -231,8 +267,7 @@ class FunctionBench:
                                        (lambda v: v if isinstance(v, (list, tuple)) else [v])(self.casadi(*a))])
                        for a in self.vm_args])
         out["casadi_vm_call"] = vm[np.arange(N) % len(self.points)]
-        vec = self.lambdified(*self.columns)
-        out["numpy_vector"] = np.column_stack([np.broadcast_to(np.asarray(v, dtype=float), (N,)) for v in vec])
+        out["numpy_vector"] = _stack(self.lambdified(*self.columns), N)
         sc = np.array([[float(v) for v in self.lambdified(*r)] for r in self.scalar_rows])
         out["lambdify"] = sc[np.arange(N) % len(self.points)]
         return out
@@ -240,16 +275,9 @@ class FunctionBench:
     def agreement(self) -> tuple[dict[str, float], int]:
         """Largest difference of each method from the C, relative to the C output's scale; non-finite C points."""
         outs = self.outputs()
-        c = outs["c"]
-        finite = np.all(np.isfinite(c), axis=1)
-        scale = np.maximum(np.max(np.abs(c[finite]), axis=0, initial=0.0), 1e-300)
-        rel = {}
-        for method, values in outs.items():
-            if method == "c":
-                continue
-            d = np.abs(values[finite] - c[finite]) / scale
-            rel[method] = float(np.max(d, initial=0.0)) if np.all(np.isfinite(d)) else math.inf
-        return rel, int(np.count_nonzero(~finite))
+        c = outs.pop("c")
+        rel = {method: _relative_difference(values, c) for method, values in outs.items()}
+        return rel, int(np.count_nonzero(~np.all(np.isfinite(c), axis=1)))
 
 
 def _calibrate(method, block_s: float) -> int:
@@ -263,55 +291,73 @@ def _calibrate(method, block_s: float) -> int:
 
 
 def time_methods(bench: FunctionBench, settings: Settings) -> tuple[dict[str, float], dict[str, float]]:
-    """``({method: median ns per point}, {method_over_c: median per-round ratio})``."""
-    methods = {m: getattr(bench, m) for m in METHODS}
+    """``({method: least ns per point over the rounds}, {method_over_c: ratio}, {method: median/least})``.
+
+    Every round times every method once, back to back, so both sides of a ratio come from the same
+    stretch of the run; ``spread`` (median over least) shows how much the machine's load disturbed it.
+    """
+    methods = {m: getattr(bench, m) for m in bench.methods}
     reps = {m: _calibrate(fn, settings.block_s) for m, fn in methods.items()}
-    per_round = {m: [] for m in METHODS}
+    per_round = {m: [] for m in methods}
     for _ in range(settings.rounds):
         for m, fn in methods.items():
             ns, points = fn(reps[m])
             per_round[m].append(ns / points)
-    figures = {m: statistics.median(v) for m, v in per_round.items()}
-    ratios = {f"{m}_over_c": statistics.median(a / c for a, c in zip(per_round[m], per_round["c"]))
-              for m in METHODS if m != "c"}
-    return figures, ratios
+    # the machine is shared: a block that lost the CPU is slower, never faster, so the least is the figure
+    figures = {m: min(v) for m, v in per_round.items()}
+    ratios = {f"{m}_over_c": figures[m] / figures["c"] for m in methods if m != "c"}
+    spread = {m: statistics.median(v) / min(v) for m, v in per_round.items()}
+    return figures, ratios, spread
 
 
 # ----------------------------------------------------------------------------------------------
 # instruction counts
 # ----------------------------------------------------------------------------------------------
-def _table_source(compiled_model, names: list[str]) -> str:
-    prefix = compiled_model.manifest["flavours"]["double"]["prefix"]
-    header = compiled_model.manifest["flavours"]["double"]["h"]
-    rows = []
-    for n in names:
-        macro = (prefix + n).upper()
-        rows.append(f'  {{"{n}", {prefix}{n}, {macro}_N_IN, {macro}_N_OUT}},')
-    return (f'/* Generated by bench/run.py: the functions bench/harness.c can call. */\n#include "{header}"\n'
+def c_symbol(compiled_model, info: dict) -> str:
+    """The C name of a manifest function's double flavour."""
+    emitted = info.get("emitted_in", {}).get("double")
+    return emitted["symbol"] if emitted else compiled_model.manifest["flavours"]["double"]["prefix"] + info["name"]
+
+
+def _table_source(benches: list[FunctionBench]) -> str:
+    protos = "\n".join(f"int {b.symbol}(const double *in, double *out);" for b in benches)
+    rows = "\n".join(f'  {{"{b.name}", {b.symbol}, {b.n_in}, {b.n_out}}},' for b in benches)
+    return ("/* Generated by bench/run.py: the functions bench/harness.c can call. */\n"
             "typedef int (*pneupass_function)(const double *in, double *out);\n"
             "struct pneupass_bench_entry { const char *name; pneupass_function fn; int n_in; int n_out; };\n"
+            f"{protos}\n"
             "extern const struct pneupass_bench_entry PNEUPASS_BENCH_TABLE[];\n"
-            "const struct pneupass_bench_entry PNEUPASS_BENCH_TABLE[] = {\n" + "\n".join(rows)
-            + "\n  {0, 0, 0, 0}};\n")
+            f"const struct pneupass_bench_entry PNEUPASS_BENCH_TABLE[] = {{\n{rows}\n  {{0, 0, 0, 0}}}};\n")
+
+
+def _totals(path: Path) -> int:
+    return next(int(line.split()[1]) for line in path.read_text().splitlines() if line.startswith("totals:"))
 
 
 def count_instructions(compiled_model, benches: list[FunctionBench], calls: int) -> dict[str, float | None]:
-    """Instructions per call of each function under callgrind (None when valgrind is missing)."""
+    """Instructions per call of each function under callgrind (None when valgrind is missing).
+
+    Collection is on only inside the generated functions (``--toggle-collect`` on each exact symbol,
+    so static helpers they call stay inside), libm calls included; dynamic symbols are bound at
+    load (``-z now``) so no lazy binding is counted.
+    """
     from runtime.build import HOST_FLAGS, compiler
 
     valgrind = shutil.which("valgrind")
     if valgrind is None or not benches:
         return {b.name: None for b in benches}
     folder = compiled_model.folder
-    c_file = folder / compiled_model.manifest["flavours"]["double"]["c"]
+    manifest = compiled_model.manifest
+    sources = [folder / f for f in manifest.get("sources", {}).get("double", [manifest["flavours"]["double"]["c"]])]
     have_cg = Path("/usr/include/valgrind/callgrind.h").exists()
+    toggles = [f"--toggle-collect={b.symbol}" for b in benches]
     with tempfile.TemporaryDirectory(prefix="pneupass-bench-") as tmp:
         tmp = Path(tmp)
-        (tmp / "table.c").write_text(_table_source(compiled_model, [b.name for b in benches]))
+        (tmp / "table.c").write_text(_table_source(benches))
         exe = tmp / "harness"
         flags = [f for f in HOST_FLAGS if f != "-fPIC"]
         cmd = [compiler(), *flags, "-DPNEUPASS_BENCH_MAIN", *(["-DPNEUPASS_HAVE_CALLGRIND"] if have_cg else []),
-               f"-I{folder}", str(HARNESS_C), str(tmp / "table.c"), str(c_file), "-o", str(exe), "-lm",
+               f"-I{folder}", str(HARNESS_C), str(tmp / "table.c"), *map(str, sources), "-o", str(exe), "-lm",
                "-Wl,-z,now"]
         subprocess.run(cmd, check=True, capture_output=True, text=True)
         args = [str(calls)]
@@ -319,31 +365,24 @@ def count_instructions(compiled_model, benches: list[FunctionBench], calls: int)
             path = tmp / f"{b.name}.bin"
             b.points.astype("<f8").tofile(path)
             args += [b.name, str(path)]
-        prefix = compiled_model.manifest["flavours"]["double"]["prefix"]
-        if have_cg:
-            subprocess.run([valgrind, "--tool=callgrind", f"--toggle-collect={prefix}*",
-                            f"--callgrind-out-file={tmp}/cg.out", str(exe), *args],
-                           check=True, capture_output=True, text=True)
+        if have_cg:  # one run, one dump per function (client requests in the harness)
+            subprocess.run([valgrind, "--tool=callgrind", *toggles, f"--callgrind-out-file={tmp}/cg.out", str(exe),
+                            *args], check=True, capture_output=True, text=True)
             counts = {}
             for dump in tmp.glob("cg.out.*"):
-                text = dump.read_text()
-                name = next((line.split("Client Request: ", 1)[1].strip() for line in text.splitlines()
-                             if line.startswith("desc: Trigger: Client Request: ")), None)
-                total = next(int(line.split()[1]) for line in text.splitlines() if line.startswith("totals:"))
-                if name:
-                    counts[name] = total / calls
+                trigger = [line.split("Client Request: ", 1)[1].strip() for line in dump.read_text().splitlines()
+                           if line.startswith("desc: Trigger: Client Request: ")]
+                if trigger:
+                    counts[trigger[0]] = _totals(dump) / calls
             return {b.name: counts.get(b.name) for b in benches}
-        # no client requests: one run per function, N calls minus 0 calls
-        out = {}
+        out = {}  # no client requests: one run per function, N calls minus 0 calls
         for b in benches:
-            path = tmp / f"{b.name}.bin"
             totals = []
             for n in (calls, 0):
-                subprocess.run([valgrind, "--tool=callgrind", f"--toggle-collect={prefix}*",
-                                f"--callgrind-out-file={tmp}/one.out", str(exe), str(n), b.name, str(path)],
+                subprocess.run([valgrind, "--tool=callgrind", *toggles, f"--callgrind-out-file={tmp}/one.out",
+                                str(exe), str(n), b.name, str(tmp / f"{b.name}.bin")],
                                check=True, capture_output=True, text=True)
-                text = (tmp / "one.out").read_text()
-                totals.append(next(int(line.split()[1]) for line in text.splitlines() if line.startswith("totals:")))
+                totals.append(_totals(tmp / "one.out"))
             out[b.name] = (totals[0] - totals[1]) / calls
         return out
 
@@ -351,37 +390,104 @@ def count_instructions(compiled_model, benches: list[FunctionBench], calls: int)
 # ----------------------------------------------------------------------------------------------
 # closed loop and generation
 # ----------------------------------------------------------------------------------------------
-def bench_loop(functions: dict, quick: bool) -> dict:
-    """Real-time factor and Python overhead per control step of the default closed-loop scenario."""
+DEFAULT_SCENARIOS = ("hpa_iso_free", "hpa_adb_free")  # the free-motion scenario of each model; first = default
+
+
+def bench_loop(functions: dict, generated_dir: Path, models: list[str], log=sys.stderr) -> dict:
+    """Real-time factor and Python overhead per control step of the default closed-loop scenarios.
+
+    ``realtime_factor``: simulated time over the wall time of the whole ``simulate()`` call (model
+    already loaded; set-up, loop, log and metrics included); ``loop_realtime_factor`` the same over
+    the hot loop alone (simulate's own ``wall_seconds``). ``overhead_us_per_step``: the loop's wall
+    time per control step minus the C time of the calls it makes, ``controller_step`` once and
+    ``plant_step`` ``calls_per_step`` times, each at its ``c_ns`` from the harness in this run. The
+    harness calls one function over and over (warm caches), the loop alternates them with Python,
+    so cache misses of the loop count as overhead here.
+    """
     if not (PROJECT_ROOT / "runtime" / "simulate.py").exists():
         return {"overhead_us_per_step": None, "realtime_factor": None,
                 "status": "not yet measurable: runtime/simulate.py does not exist"}
-    return _bench_simulation(functions, quick)
+    try:
+        from runtime.scenarios import load_scenario
+        from runtime.simulate import simulate
+    except ImportError as exc:
+        return {"overhead_us_per_step": None, "realtime_factor": None,
+                "status": f"not yet measurable: runtime/simulate.py does not import: {exc}"}
+    from runtime.library import load
+
+    scenarios = {}
+    for name in DEFAULT_SCENARIOS:
+        model_name = name.split("_free")[0]
+        if model_name not in models:
+            continue
+        ctrl = functions.get(f"{model_name}/controller_step", {})
+        plant = functions.get(f"{model_name}/plant_step", {})
+        if not (generated_dir / model_name / "manifest.json").exists():
+            continue
+        try:
+            scenario = load_scenario(name, generated_dir=generated_dir)
+            load(model_name, generated_dir=generated_dir)  # compiled before the clock starts
+            simulate(scenario, progress=False, generated_dir=generated_dir)  # warm-up
+            best = None
+            for _ in range(3):
+                t0 = time.perf_counter()
+                result = simulate(scenario, progress=False, generated_dir=generated_dir)
+                total = time.perf_counter() - t0
+                if best is None or total < best[0]:
+                    best = (total, result)
+        except Exception as exc:  # noqa: BLE001 - the loop is someone else's moving target: report, go on
+            scenarios[name] = {"status": f"simulate failed: {type(exc).__name__}: {str(exc)[:300]}"}
+            print(f"bench: loop {name}: {scenarios[name]['status']}", file=log)
+            continue
+        total, result = best
+        metrics = result.metrics
+        steps = metrics["steps"]
+        calls = result.extra.get("calls_per_step", 1)
+        row = {
+            "scenario": name, "steps": steps, "simulated_s": metrics["duration"], "simulate_wall_s": total,
+            "loop_wall_s": metrics["wall_seconds"], "realtime_factor": metrics["duration"] / total,
+            "loop_realtime_factor": metrics["realtime_factor"], "plant_calls_per_step": calls,
+            "wall_us_per_step": 1e6 * metrics["wall_seconds"] / steps, "nan_count": metrics.get("nan_count"),
+        }
+        if ctrl.get("status") == "ok" and plant.get("status") == "ok":
+            c_us = (ctrl["c_ns"] + calls * plant["c_ns"]) / 1000.0
+            row["c_us_per_step"] = c_us
+            row["overhead_us_per_step"] = row["wall_us_per_step"] - c_us
+        else:
+            row["overhead_us_per_step"] = None
+            row["status"] = "controller_step or plant_step not benchmarked: no C time to subtract"
+        scenarios[name] = row
+        print(f"bench: loop {name}: {row['realtime_factor']:.0f}x real time, "
+              f"{row['wall_us_per_step']:.1f} us/step", file=log)
+    measured = [scenarios[n] for n in DEFAULT_SCENARIOS if "realtime_factor" in scenarios.get(n, {})]
+    if not measured:
+        return {"overhead_us_per_step": None, "realtime_factor": None, "scenarios": scenarios,
+                "status": "not yet measurable: no default scenario ran"}
+    default = measured[0]
+    return {"overhead_us_per_step": default["overhead_us_per_step"], "realtime_factor": default["realtime_factor"],
+            "default_scenario": default["scenario"], "scenarios": scenarios}
 
 
-def _bench_simulation(functions: dict, quick: bool) -> dict:
-    return {"overhead_us_per_step": None, "realtime_factor": None,
-            "status": "not yet measurable: runtime/simulate.py has no interface the benchmark knows"}
-
-
-def bench_generate(quick: bool) -> dict:
-    """Full and no-change regeneration of every model, each in a fresh process (imports included)."""
+def bench_generate(models: list[str] | None = None) -> dict:
+    """Full and no-change regeneration of every model (or of ``models``), each in a fresh process
+    (imports included), into a temporary folder."""
     code = ("import sys; from derive.generate import generate; "
-            "generate(outroot=sys.argv[1], force=sys.argv[2] == 'force', log=open('/dev/null', 'w'))")
+            "generate(sys.argv[3:] or None, outroot=sys.argv[1], force=sys.argv[2] == 'force', "
+            "log=open('/dev/null', 'w'))")
     with tempfile.TemporaryDirectory(prefix="pneupass-bench-gen-") as tmp:
         times = {}
         for what, force in (("full_s", "force"), ("nochange_s", "no")):
             t0 = time.perf_counter()
-            proc = subprocess.run([sys.executable, "-c", code, tmp, force], cwd=PROJECT_ROOT,
+            proc = subprocess.run([sys.executable, "-c", code, tmp, force, *(models or [])], cwd=PROJECT_ROOT,
                                   capture_output=True, text=True)
             times[what] = time.perf_counter() - t0
             if proc.returncode != 0:
                 return {"full_s": None, "nochange_s": None, "status": f"generate failed: {proc.stderr[-500:]}"}
-        models = sorted(p.name for p in Path(tmp).iterdir() if not p.name.startswith("."))
+        times["models"] = sorted(p.name for p in Path(tmp).iterdir() if not p.name.startswith("."))
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-c", "import derive.generate"], cwd=PROJECT_ROOT, check=True)
     times["import_s"] = time.perf_counter() - t0
-    times["models"] = models
+    times["all_models"] = models is None
     return times
 
 
@@ -421,21 +527,24 @@ def machine_info(settings: Settings, quick: bool) -> dict:
     }
 
 
-def _model_names() -> list[str]:
-    from runtime.paths import GENERATED_DIR
-
-    return sorted(p.name for p in GENERATED_DIR.glob("*") if (p / "manifest.json").exists())
+def _model_names(generated_dir: Path) -> list[str]:
+    return sorted(p.name for p in Path(generated_dir).glob("*") if (p / "manifest.json").exists())
 
 
 def run(quick: bool = False, models: list[str] | None = None, only: list[str] | None = None,
         out: Path | None = RESULTS_PATH, log=sys.stderr, with_loop: bool = True,
-        with_generate: bool = True) -> dict:
-    """Run the benchmark; write ``out`` (unless None) and return the results."""
+        with_generate: bool = True, generated_dir: Path | None = None) -> dict:
+    """Run the benchmark; write ``out`` (unless None) and return the results.
+
+    ``generated_dir`` (default the checkout's generated/) lets a work-in-progress generation be measured.
+    """
     from derive.catalog import functions_for
     from derive.generate import is_current
     from derive.modelfile import load_model
     from runtime.library import load
     from runtime.paths import GENERATED_DIR, MODELS_DIR
+
+    generated_dir = Path(generated_dir or GENERATED_DIR)
 
     t_start = time.perf_counter()
     settings = QUICK if quick else FULL
@@ -443,14 +552,16 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
                      "tools": TOOLS}
     harness = _harness_library()
     rng = np.random.default_rng(20140501)
-    for model_name in models or _model_names():
+    results["machine"]["generated_dir"] = str(generated_dir)
+    for model_name in models or _model_names(generated_dir):
         model = load_model(MODELS_DIR / f"{model_name}.toml")
-        compiled = load(model_name)
-        current = is_current(model, GENERATED_DIR / model_name)
+        compiled = load(model_name, generated_dir=generated_dir)
+        current = is_current(model, generated_dir / model_name)
+        results["machine"].setdefault("design_process", {})[model_name] = compiled.manifest["design_process"]
         specs = {s.name: s for s in functions_for(model)}
         generated = list(compiled.functions)
-        names = list(only) if only else list(REQUIRED) + (
-            [n for n in generated if n not in REQUIRED] if settings.every_function else [])
+        names = list(only) if only else list(REQUIRED) + [
+            n for n in generated if n not in REQUIRED and (settings.every_function or n in LOOP_FUNCTIONS)]
         benches = []
         for name in names:
             key = f"{model_name}/{name}"
@@ -462,15 +573,18 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
                 results["functions"][key] = {"status": "in generated/ but no longer in derive/"}
                 continue
             print(f"bench: {key} ...", file=log, flush=True)
-            b = FunctionBench(compiled, model, specs[name], settings, harness, rng)
+            light = quick and name not in REQUIRED and not only  # loop functions: C time only in --quick
+            methods = ("c", "runtime") if light else METHODS
+            b = FunctionBench(compiled, model, specs[name], settings, harness, rng, methods)
             agreement, nonfinite = b.agreement()
-            figures, ratios = time_methods(b, settings)
+            figures, ratios, spread = time_methods(b, settings)
             info = compiled.functions[name].info
             results["functions"][key] = {
                 "status": "ok",
-                **{f"{m}_ns": figures[m] for m in METHODS},
+                **{f"{m}_ns": figures.get(m) for m in METHODS},
                 "c_instructions": None,
                 "ratios": ratios,
+                "spread_median_over_min": spread,
                 "agreement_vs_c": agreement,
                 "nonfinite_points": nonfinite,
                 "operations": info.get("operations", {}).get("total"),
@@ -478,13 +592,17 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
                 "sympy_source": b.sympy_source,
                 "lambdify_build_s": b.lambdify_build_s,
                 "generated_is_current": current,
+                **({"not_measured": "CasADi VM and lambdify skipped in --quick (loop function)"} if light else {}),
             }
             benches.append(b)
         counts = count_instructions(compiled, benches, settings.callgrind_calls)
         for b in benches:
             results["functions"][f"{model_name}/{b.name}"]["c_instructions"] = counts.get(b.name)
-    results["loop"] = bench_loop(results["functions"], quick) if with_loop else {"status": "skipped"}
-    results["generate"] = bench_generate(quick) if with_generate else {"status": "skipped"}
+    model_names = models or _model_names(generated_dir)
+    results["loop"] = (bench_loop(results["functions"], generated_dir, model_names, log) if with_loop
+                       else {"status": "skipped"})
+    results["generate"] = bench_generate(None if models is None else list(models)) if with_generate else {
+        "status": "skipped"}
     results["machine"]["load_average_end"] = list(os.getloadavg())
     results["machine"]["bench_wall_s"] = time.perf_counter() - t_start
     results["targets"] = check_targets(results)
@@ -508,15 +626,6 @@ def _jsonable(value):
 # ----------------------------------------------------------------------------------------------
 # targets and the table
 # ----------------------------------------------------------------------------------------------
-def _design_process(model_name: str) -> str | None:
-    from runtime.paths import GENERATED_DIR
-
-    try:
-        return json.loads((GENERATED_DIR / model_name / "manifest.json").read_text())["design_process"]
-    except (OSError, ValueError, KeyError):
-        return None
-
-
 def check_targets(results: dict) -> list[dict]:
     """Each target of the issue with the measured figure; ``met`` is None when not measurable."""
     rows = []
@@ -531,17 +640,18 @@ def check_targets(results: dict) -> list[dict]:
         r = results["functions"].get(f"{m}/controller_step", {})
         ok = r.get("status") == "ok"
         add(f"{m}/controller_step: C vs CasADi VM map, x faster per point",
-            r["ratios"]["casadi_vm_map_over_c"] if ok else None, 10.0, True, "ratio per round, median")
+            r["ratios"]["casadi_vm_map_over_c"] if ok else None, 10.0, True, "ratio of least times over the same rounds")
         add(f"{m}/controller_step: C vs scalar lambdify, x faster",
-            r["ratios"]["lambdify_over_c"] if ok else None, 100.0, True, "ratio per round, median")
-        limit = 6000.0 if _design_process(m) == "adiabatic" else 3000.0
+            r["ratios"]["lambdify_over_c"] if ok else None, 100.0, True, "ratio of least times over the same rounds")
+        limit = 6000.0 if results["machine"].get("design_process", {}).get(m) == "adiabatic" else 3000.0
         add(f"{m}/controller_step: x86 instructions per call", r.get("c_instructions") if ok else None,
             limit, False, "callgrind")
     loop = results.get("loop", {})
     add("runtime overhead per control step, us", loop.get("overhead_us_per_step"), 5.0, False, "perf_counter")
     add("closed-loop simulation, x real time", loop.get("realtime_factor"), 100.0, True, "perf_counter")
     gen = results.get("generate", {})
-    add("full regeneration of all models, s", gen.get("full_s"), 60.0, False, "perf_counter, fresh process")
+    add("full regeneration of all models, s", gen.get("full_s") if gen.get("all_models") else None, 60.0, False,
+        "perf_counter, fresh process")
     add("no-change regeneration, s", gen.get("nochange_s"), 2.0, False, "perf_counter, fresh process")
     return rows
 
@@ -567,8 +677,8 @@ def format_table(results: dict) -> str:
             lines.append(f"{key:<34}  {r.get('status')}")
             continue
         vals = [r["c_ns"], r["c_instructions"], r["runtime_ns"], r["casadi_vm_call_ns"], r["casadi_vm_map_ns"],
-                r["lambdify_ns"], r["numpy_vector_ns"], r["ratios"]["casadi_vm_map_over_c"],
-                r["ratios"]["lambdify_over_c"]]
+                r["lambdify_ns"], r["numpy_vector_ns"], r["ratios"].get("casadi_vm_map_over_c"),
+                r["ratios"].get("lambdify_over_c")]
         lines.append("  ".join([f"{key:<34}"] + [f"{_fmt(v):>{w}}" for v, (_, w) in zip(vals, cols[1:])]))
     loop, gen = results.get("loop", {}), results.get("generate", {})
     lines.append("")
@@ -601,8 +711,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default=str(RESULTS_PATH), help="results JSON (default bench/results.json)")
     p.add_argument("--model", action="append", help="only this model (repeatable)")
     p.add_argument("--function", action="append", help="only this function (repeatable)")
+    p.add_argument("--generated", help="generated folder to measure (default the checkout's generated/)")
     args = p.parse_args(argv)
-    results = run(quick=args.quick, models=args.model, only=args.function, out=Path(args.out))
+    results = run(quick=args.quick, models=args.model, only=args.function, out=Path(args.out),
+                  generated_dir=Path(args.generated) if args.generated else None)
     print(format_table(results))
     print(f"\nresults: {args.out}")
     return 0

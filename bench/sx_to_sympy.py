@@ -11,8 +11,16 @@ does (tests/test_bench.py checks this round trip). Comparisons and logic produce
 ``if_else_zero(c, x)`` becomes ``Piecewise((x, c), (0, True))``; a comparison used as a number
 becomes ``Piecewise((1, c), (0, True))``. Constants are ``Float`` with 53 bits, i.e. exactly the
 double CasADi holds.
+
+Each operand of a comparison that is not a symbol or a number is bound to an intermediate symbol
+(an ``assignments`` entry): sympy folds any Piecewise inside a Piecewise condition, which
+multiplies out (and evaluates) the whole sub-graph, and walks conditions as trees, which is
+exponential on a shared graph. :func:`lambdify` prints those assignments, together with what
+``sympy.cse`` finds in the rest, as straight-line NumPy code.
 """
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import casadi as ca
 import sympy as sp
@@ -39,6 +47,10 @@ def _inv(a):
     return sp.Pow(a, sp.Integer(-1), evaluate=False)
 
 
+def _unevaluated(function):
+    return lambda *args: function(*args, evaluate=False)
+
+
 _NUMERIC = {
     ca.OP_ASSIGN: lambda a: a,
     ca.OP_ADD: _add,
@@ -49,22 +61,22 @@ _NUMERIC = {
     ca.OP_TWICE: lambda a: _add(a, a),
     ca.OP_SQ: lambda a: sp.Pow(a, sp.Integer(2), evaluate=False),
     ca.OP_INV: _inv,
-    ca.OP_EXP: sp.exp,
-    ca.OP_LOG: sp.log,
-    ca.OP_EXPM1: expm1,
-    ca.OP_LOG1P: log1p,
+    ca.OP_EXP: _unevaluated(sp.exp),
+    ca.OP_LOG: _unevaluated(sp.log),
+    ca.OP_EXPM1: _unevaluated(expm1),
+    ca.OP_LOG1P: _unevaluated(log1p),
     ca.OP_POW: lambda a, b: sp.Pow(a, b, evaluate=False),
     ca.OP_CONSTPOW: lambda a, b: sp.Pow(a, b, evaluate=False),
-    ca.OP_SIN: sp.sin,
-    ca.OP_COS: sp.cos,
-    ca.OP_TAN: sp.tan,
-    ca.OP_TANH: sp.tanh,
-    ca.OP_ATAN2: sp.atan2,
+    ca.OP_SIN: _unevaluated(sp.sin),
+    ca.OP_COS: _unevaluated(sp.cos),
+    ca.OP_TAN: _unevaluated(sp.tan),
+    ca.OP_TANH: _unevaluated(sp.tanh),
+    ca.OP_ATAN2: _unevaluated(sp.atan2),
     ca.OP_SQRT: lambda a: sp.Pow(a, sp.Rational(1, 2), evaluate=False),
-    ca.OP_FABS: sp.Abs,
-    ca.OP_SIGN: sp.sign,
-    ca.OP_FMIN: lambda a, b: sp.Min(a, b, evaluate=False),
-    ca.OP_FMAX: lambda a, b: sp.Max(a, b, evaluate=False),
+    ca.OP_FABS: _unevaluated(sp.Abs),
+    ca.OP_SIGN: _unevaluated(sp.sign),
+    ca.OP_FMIN: _unevaluated(sp.Min),
+    ca.OP_FMAX: _unevaluated(sp.Max),
 }
 _RELATIONS = {
     ca.OP_LT: sp.StrictLessThan,
@@ -95,8 +107,26 @@ class _Slot:
         return self.condition
 
 
-def to_sympy(f: ca.Function, input_symbols: list[list[sp.Symbol]] | None = None) -> tuple[list, list]:
-    """``(inputs, outputs)``: per input the list of its element symbols, per output its element expressions.
+@dataclass
+class SympyProgram:
+    """``inputs``: per input its element symbols; ``assignments``: ``(symbol, expression)`` in order;
+    ``outputs``: per output its element expressions (over inputs and assigned symbols)."""
+
+    inputs: list[list[sp.Symbol]]
+    outputs: list[list[sp.Basic]]
+    assignments: list[tuple[sp.Symbol, sp.Basic]] = field(default_factory=list)
+
+    @property
+    def flat_inputs(self) -> list[sp.Symbol]:
+        return [s for group in self.inputs for s in group]
+
+    @property
+    def flat_outputs(self) -> list[sp.Basic]:
+        return [e for group in self.outputs for e in group]
+
+
+def to_sympy(f: ca.Function, input_symbols: list[list[sp.Symbol]] | None = None) -> SympyProgram:
+    """The sympy program of the SX function ``f``.
 
     ``input_symbols`` (one list of scalar symbols per input, in nonzero order) defaults to
     symbols named ``<input name>_<k>`` (or ``<input name>`` for scalars).
@@ -110,6 +140,18 @@ def to_sympy(f: ca.Function, input_symbols: list[list[sp.Symbol]] | None = None)
             input_symbols.append([sp.Symbol(name, real=True)] if n == 1
                                  else [sp.Symbol(f"{name}_{k}", real=True) for k in range(n)])
     outputs = [[sp.Integer(0)] * f.nnz_out(i) for i in range(f.n_out())]
+    assignments: list[tuple[sp.Symbol, sp.Basic]] = []
+
+    def atomic(slot: _Slot) -> sp.Basic:
+        """The slot's number as a symbol or a number, binding it to a new symbol if need be."""
+        value = slot.as_number()
+        if not (value.is_Symbol or value.is_Number):
+            symbol = sp.Symbol(f"_w{len(assignments)}", real=True)
+            assignments.append((symbol, value))
+            slot.number = value = symbol
+        return value
+
+    uses = _use_counts(f)
     work: dict[int, _Slot] = {}
     for k in range(f.n_instructions()):
         op = f.instruction_id(k)
@@ -125,17 +167,81 @@ def to_sympy(f: ca.Function, input_symbols: list[list[sp.Symbol]] | None = None)
             args = [work[i].as_number() for i in ins]
             work[outs[0]] = _Slot(number=_NUMERIC[op](*args))
         elif op in _RELATIONS:
-            a, b = (work[i].as_number() for i in ins)
+            a, b = (atomic(work[i]) for i in ins)
             work[outs[0]] = _Slot(condition=_RELATIONS[op](a, b, evaluate=False))
         elif op == ca.OP_NOT:
-            work[outs[0]] = _Slot(condition=sp.Not(work[ins[0]].as_condition()))
+            work[outs[0]] = _Slot(condition=sp.Not(_condition(work[ins[0]], atomic)))
         elif op in (ca.OP_AND, ca.OP_OR):
-            a, b = (work[i].as_condition() for i in ins)
+            a, b = (_condition(work[i], atomic) for i in ins)
             work[outs[0]] = _Slot(condition=(sp.And if op == ca.OP_AND else sp.Or)(a, b, evaluate=False))
         elif op == ca.OP_IF_ELSE_ZERO:
-            cond = work[ins[0]].as_condition()
+            cond = _condition(work[ins[0]], atomic)
             value = work[ins[1]].as_number()
             work[outs[0]] = _Slot(number=sp.Piecewise((value, cond), (sp.Integer(0), True), evaluate=False))
         else:
             raise ReverseTranslationError(f"{f.name()}: CasADi operation {op} has no sympy translation")
-    return input_symbols, outputs
+        if uses.get(k, 0) > 1 and (op in _NUMERIC or op == ca.OP_IF_ELSE_ZERO):
+            atomic(work[outs[0]])  # read more than once: bind it once, as CSE would
+    return SympyProgram(input_symbols, outputs, assignments)
+
+
+def _use_counts(f: ca.Function) -> dict[int, int]:
+    """How often the value computed by each instruction is read (work slots are reused, so by instruction)."""
+    writer: dict[int, int] = {}
+    uses: dict[int, int] = {}
+    for k in range(f.n_instructions()):
+        op = f.instruction_id(k)
+        ins = f.instruction_input(k)
+        if op not in (ca.OP_INPUT, ca.OP_CONST):
+            for i in ins:
+                uses[writer[i]] = uses.get(writer[i], 0) + 1
+        if op != ca.OP_OUTPUT:
+            writer[f.instruction_output(k)[0]] = k
+    return uses
+
+
+def _condition(slot: _Slot, atomic) -> sp.Basic:
+    if slot.condition is None:
+        slot.condition = sp.Unequality(atomic(slot), sp.Integer(0), evaluate=False)
+    return slot.condition
+
+
+def _ordered(pairs: list[tuple[sp.Symbol, sp.Basic]]) -> list[tuple[sp.Symbol, sp.Basic]]:
+    """``pairs`` in an order where every symbol is assigned before it is used (stable)."""
+    defined = {s for s, _ in pairs}
+    pending = [(s, e, e.free_symbols & defined) for s, e in pairs]
+    done: set = set()
+    out = []
+    while pending:
+        rest = []
+        for s, e, needs in pending:
+            if needs <= done:
+                out.append((s, e))
+                done.add(s)
+            else:
+                rest.append((s, e, needs))
+        if len(rest) == len(pending):
+            raise ReverseTranslationError("cyclic assignments")
+        pending = rest
+    return out
+
+
+def lambdify(program: SympyProgram, modules="numpy"):
+    """``sympy.lambdify`` of the program's outputs with its assignments and ``sympy.cse`` of the rest."""
+    def cse(exprs):
+        rhs = [e for _, e in program.assignments]
+        replacements, reduced = sp.cse(rhs + list(exprs))
+        mine = [(s, e) for (s, _), e in zip(program.assignments, reduced[:len(rhs)])]
+        return _ordered(replacements + mine), reduced[len(rhs):]
+
+    return sp.lambdify(program.flat_inputs, program.flat_outputs, modules=modules, cse=cse)
+
+
+def to_casadi(program: SympyProgram, sx_inputs: list[ca.SX]) -> list[ca.SX]:
+    """The program translated forward again with :class:`derive.translate.Translator` (for the round trip)."""
+    from derive.translate import Translator
+
+    tr = Translator({s: sx_inputs[i][k] for i, group in enumerate(program.inputs) for k, s in enumerate(group)})
+    for symbol, expr in program.assignments:
+        tr.memo[symbol] = tr(expr)
+    return [ca.vertcat(*[tr(e) for e in group]) for group in program.outputs]

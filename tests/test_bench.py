@@ -15,8 +15,7 @@ import sympy as sp
 
 from bench import run as bench_run
 from bench.points import sample
-from bench.sx_to_sympy import ReverseTranslationError, to_sympy
-from derive.translate import Translator
+from bench.sx_to_sympy import ReverseTranslationError, lambdify, to_casadi, to_sympy
 from reference import Reference
 
 ROUND_TRIP_FUNCTIONS = ("valve_flow", "valve_flows", "actuator_force", "chamber_pressure_rate")
@@ -24,10 +23,8 @@ ROUND_TRIP_FUNCTIONS = ("valve_flow", "valve_flows", "actuator_force", "chamber_
 
 def _round_trip(f: ca.Function) -> ca.Function:
     """SX -> sympy (bench/sx_to_sympy.py) -> SX again (derive/translate.py, written independently)."""
-    ins, outs = to_sympy(f)
     sx_in = [ca.SX.sym(f.name_in(i), f.nnz_in(i)) for i in range(f.n_in())]
-    tr = Translator({s: sx_in[i][k] for i, group in enumerate(ins) for k, s in enumerate(group)})
-    return ca.Function("back", sx_in, [ca.vertcat(*[tr(e) for e in group]) for group in outs])
+    return ca.Function("back", sx_in, to_casadi(to_sympy(f), sx_in))
 
 
 def _evaluate(f: ca.Function, columns: list[np.ndarray]) -> np.ndarray:
@@ -61,11 +58,8 @@ def test_round_trip_is_bit_exact_on_emitted_functions(name, specs, compiled, mod
 def test_translated_expression_matches_spec_sympy(name, specs, compiled, model):
     """The translated-back expression, evaluated in 40-digit mpmath, equals the spec's own sympy expression."""
     spec = specs[name]
-    ins, outs = to_sympy(spec.casadi_function())
-    flat_in = [s for group in ins for s in group]
-    flat_out = [e for group in outs for e in group]
     modules = [{"expm1": mpmath.expm1, "log1p": mpmath.log1p, "Max": max, "Min": min}, "mpmath"]
-    translated = sp.lambdify(flat_in, flat_out, modules=modules)
+    translated = lambdify(to_sympy(spec.casadi_function()), modules=modules)
     ref = Reference(spec)
     points = sample(compiled[name].info, model, 200, np.random.default_rng(2))
     for row in points:
@@ -102,9 +96,8 @@ def test_unsupported_operation_is_refused():
 
 def test_comparison_used_as_number_becomes_indicator():
     x = ca.SX.sym("x", 2)
-    (ins, outs) = to_sympy(ca.Function("ind", [x], [(x[0] < x[1]) * 3.0]))
-    fn = sp.lambdify(ins[0], outs[0][0])
-    assert fn(1.0, 2.0) == 3.0 and fn(2.0, 1.0) == 0.0
+    fn = lambdify(to_sympy(ca.Function("ind", [x], [(x[0] < x[1]) * 3.0])))
+    assert fn(1.0, 2.0) == [3.0] and fn(2.0, 1.0) == [0.0]
 
 
 def test_quick_benchmark_end_to_end(tmp_path):
