@@ -452,11 +452,13 @@ def random_scenario(rng: np.random.Generator, model: str, kind: str, duration: f
 
     - ``free``: a person 150-500 N/m, 10-30 N s/m following a 2-3 cm, 0.3-1 Hz sine; no wall.
     - ``wall``: the same person and a wall 1e4-2e5 N/m (0-300 N s/m) that the intent pushes 5-15 mm into.
-    - ``resist``: a damper-like person resisting the motion (40-150 N s/m, 0-100 N/m towards a fixed
-      point) while a load force of 10-40 N and an initial 0.1-0.4 m/s drive the machine: the
-      person's port takes energy out.
-    - ``release``: a person (150-500 N/m, 10-30 N s/m) holding still; a load of 20-60 N (either
-      direction) is released onto them at 1-3 s.
+    - ``resist``: a damper-like person (40-150 N s/m, and only 20-100 N/m towards a 2-3 cm,
+      0.3-1 Hz sine) resisting the motion of a machine that starts at 0.1-0.4 m/s: the person's
+      port takes the kinetic energy out, and keeps damping what the spring puts in.
+    - ``release``: a person (150-500 N/m, 10-30 N s/m) holding still; at 1-3 s a load (either
+      direction) is released onto them, sized so that the amplified person holds it at a static
+      deflection of 5-30 mm, ``F = (1 + rho) k_h d`` with the final ``rho`` (after ``overrides``):
+      the load's energy flows into the person.
 
     ``overrides`` replace whole sections or keys: ``controller={...}`` merges into [controller],
     likewise ``plant``, ``run``, ``human``; ``wall=None`` removes the wall.
@@ -488,15 +490,13 @@ def random_scenario(rng: np.random.Generator, model: str, kind: str, duration: f
         data["wall"] = {"position": stroke_mid + sine["amplitude"] - u(0.005, 0.015),
                         "stiffness": float(np.exp(u(np.log(1e4), np.log(2e5)))), "damping": u(0.0, 300.0)}
     elif kind == "resist":
-        direction = float(rng.choice([-1.0, 1.0]))
-        data["human"] = {"stiffness": u(0.0, 100.0), "damping": u(40.0, 150.0),
-                         "intent": {"kind": "sine", "amplitude": 0.0, "frequency": 0.0, "offset": stroke_mid}}
-        data["load_release"] = {"force": direction * u(10.0, 40.0), "time": 0.0}
-        data["initial"] = {"position": stroke_mid, "velocity": direction * u(0.1, 0.4)}
+        data["human"] = {"stiffness": u(20.0, 100.0), "damping": u(40.0, 150.0), "intent": sine}
+        data["initial"] = {"position": stroke_mid, "velocity": float(rng.choice([-1.0, 1.0])) * u(0.1, 0.4)}
     else:  # release
         data["human"] = dict(person, intent={"kind": "sine", "amplitude": 0.0, "frequency": 0.0,
                                              "offset": stroke_mid})
-        data["load_release"] = {"force": float(rng.choice([-1.0, 1.0])) * u(20.0, 60.0), "time": u(1.0, 3.0)}
+        deflection = float(rng.choice([-1.0, 1.0])) * u(0.005, 0.03)
+        data["load_release"] = {"force": 0.0, "time": u(1.0, 3.0)}  # force set below, after the overrides
     for key, value in overrides.items():
         if value is None:
             data.pop(key, None)
@@ -504,6 +504,10 @@ def random_scenario(rng: np.random.Generator, model: str, kind: str, duration: f
             data[key] = {**data[key], **value}
         else:
             data[key] = value
+    if kind == "release" and data.get("load_release", {}).get("force") == 0.0:
+        default_rho = controller_defaults(_manifest(model, GENERATED_DIR)).get("rho", 3.0)
+        rho = data.get("controller", {}).get("rho", default_rho)
+        data["load_release"]["force"] = (1.0 + rho) * data["human"]["stiffness"] * deflection
     data = _plain(data)
     scenario = scenario_from_dict(data, f"random_scenario({model!r}, {kind!r})")
     scenario.extra = {"kind": kind}

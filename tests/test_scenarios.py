@@ -145,12 +145,12 @@ def test_random_scenarios_sample_the_stated_ranges(kind):
             assert 0.005 <= reach - w["position"] <= 0.015  # the intent pushes into the wall
         else:
             assert sc.wall is None
-        if kind == "resist":  # a damper-like person against a driven motion: its port takes energy out
-            assert h["damping"] >= 40.0 and h["stiffness"] <= 100.0
-            assert 10.0 <= abs(sc.load_release["force"]) <= 40.0 and sc.load_release["time"] == 0.0
-            assert np.sign(sc.initial()["velocity"]) == np.sign(sc.load_release["force"])
-        if kind == "release":
-            assert 20.0 <= abs(sc.load_release["force"]) <= 60.0 and 1.0 <= sc.load_release["time"] <= 3.0
+        if kind == "resist":  # a damper-like person against a moving machine: its port takes energy out
+            assert 40.0 <= h["damping"] <= 150.0 and 20.0 <= h["stiffness"] <= 100.0
+            assert 0.1 <= abs(sc.initial()["velocity"]) <= 0.4 and sc.load_release is None
+        if kind == "release":  # a load the amplified person holds 5-30 mm from where they stand
+            deflection = sc.load_release["force"] / ((1 + c["rho"]) * h["stiffness"])
+            assert 0.005 <= abs(deflection) <= 0.03 and 1.0 <= sc.load_release["time"] <= 3.0
             assert sc.intent["amplitude"] == 0.0
 
 
@@ -160,6 +160,10 @@ def test_random_scenarios_are_reproducible_overridable_and_round_trip(tmp_path):
     assert a.data == b.data and a.run["duration"] == 2.0
     c = random_scenario(np.random.default_rng(5), "hpa_adb", "wall", controller={"KP": 100.0}, wall=None)
     assert c.controller["KP"] == 100.0 and c.controller["rho"] == a.controller["rho"] and c.wall is None
+    # the released load is sized with the rho the run will use
+    r2 = random_scenario(np.random.default_rng(8), "hpa_iso", "release", controller={"rho": 2.0})
+    r5 = random_scenario(np.random.default_rng(8), "hpa_iso", "release", controller={"rho": 5.0})
+    assert r5.load_release["force"] == pytest.approx(2.0 * r2.load_release["force"])
     f = tmp_path / "random.toml"
     f.write_text(a.as_toml())
     assert load_scenario(f).data == a.data
