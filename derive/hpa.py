@@ -52,9 +52,11 @@ DEFAULT_GAINS = {
     "rho": 3.0, "Mv": 1.0, "KE": 30.0, "KP": 4500.0, "lam": 800.0,
     "E_min": 0.5, "E_max": 2.0, "E_f0": 1.0,
     "f_cutoff": 30.0, "v_tau": 0.001, "tau_v": 0.003, "tau_aw": 0.02, "dt": 0.001,
+    "aw_gap": 0.005, "aw_speed": 0.1,
 }
 PARAM_UNITS = {"rho": "1", "Mv": "kg", "KE": "N s/m", "KP": "N/m", "lam": "1/s", "E_min": "J", "E_max": "J",
-               "E_f0": "J", "f_cutoff": "Hz", "v_tau": "s", "tau_v": "s", "tau_aw": "s", "dt": "s"}
+               "E_f0": "J", "f_cutoff": "Hz", "v_tau": "s", "tau_v": "s", "tau_aw": "s", "dt": "s",
+               "aw_gap": "m", "aw_speed": "m/s"}
 DIAGNOSTICS = ("Fad", "Fad_dot", "Fa", "W_act", "W_e", "E_f", "p_x", "status", "beta", "xv", "xv_dot",
                "f", "f_dot", "discarded", "virtual_work", "u_des", "delta", "xE", "xE_dot", "xdot_f",
                "N", "Gam")
@@ -162,8 +164,7 @@ def _closest_feasible(target, rhs, power, kinks, u_max):
 
     ``power`` is piecewise linear in the command with its kinks at ``kinks`` (where the mean and
     the end-of-step openings change sign), so the feasible set is a union of at most three
-    intervals, each found exactly. Returns ``(cmd, feasible, least)`` where ``least`` is the
-    command of least power (a piece end), for when nothing is feasible."""
+    intervals, each found exactly. Returns ``(cmd, feasible)``."""
     k1 = ca.fmin(ca.fmax(ca.fmin(kinks[0], kinks[1]), -u_max), u_max)
     k2 = ca.fmin(ca.fmax(ca.fmax(kinks[0], kinks[1]), -u_max), u_max)
     ends = [(-u_max, k1), (k1, k2), (k2, u_max)]
@@ -182,15 +183,7 @@ def _closest_feasible(target, rhs, power, kinks, u_max):
         better = dist < best_dist
         best = ca.if_else(better, point, best)
         best_dist = ca.if_else(better, dist, best_dist)
-    candidates = [-u_max, k1, k2, u_max]
-    least = candidates[0]
-    least_power = power(least)
-    for c in candidates[1:]:
-        pc = power(c)
-        lower = pc < least_power
-        least = ca.if_else(lower, c, least)
-        least_power = ca.if_else(lower, pc, least_power)
-    return best, best_dist < BIG, least
+    return best, best_dist < BIG
 
 
 def _measurement_ok(d: Design, m):
@@ -291,11 +284,13 @@ def _step(d: Design, s, m_raw, prm):
     # the trapezoidal mid-step virtual velocity, not at xv'_k (they differ by dt Fa/(2 Mv), which
     # dominates the prediction error for a light virtual inertia)
     xv_dot_mid = xv_dot + 0.5 * dt * (prm["rho"] * f - Fa) / prm["Mv"]
-    cmd_1, feasible_1, _ = _closest_feasible(u_des, avail + Fa * xv_dot_mid, power, kinks, d.u_max)
-    cmd_0, feasible_0, least = _closest_feasible(u_des, avail, power, kinks, d.u_max)
+    cmd_1, feasible_1 = _closest_feasible(u_des, avail + Fa * xv_dot_mid, power, kinks, d.u_max)
+    cmd_0, feasible_0 = _closest_feasible(u_des, avail, power, kinks, d.u_max)
     beta = ca.if_else(feasible_1, 1.0, 0.0)
-    # neither (tank below its reserve): the command of least committed energy, virtual decoupled
-    u_cmd = ca.if_else(feasible_1, cmd_1, ca.if_else(feasible_0, cmd_0, least))
+    # neither (tank below its reserve): close the valve, virtual decoupled. Not the command of
+    # least predicted power: that is a full opening, and the one-step prediction fails exactly
+    # where the reserve is gone (a small chamber against an end stop empties within the step)
+    u_cmd = ca.if_else(feasible_1, cmd_1, ca.if_else(feasible_0, cmd_0, 0.0))
     limited = ca.logic_and(feasible_1, ca.fabs(cmd_1 - u_des) > 1e-15 * d.u_max)
     mean = (1 - alpha) * u_cmd + alpha * u_valve
     p_x = ca.if_else(mean >= 0, g1_plus, g1_minus) * mean - beta * Fa * xv_dot_mid
@@ -307,13 +302,19 @@ def _step(d: Design, s, m_raw, prm):
     virtual_pending = beta * Fa * dxv
     virtual_work = prm["rho"] * f * dxv
 
-    # anti-windup while the valve saturates or the bound acts (THEORY §6.3 item 3)
+    # anti-windup while the valve saturates or the bound acts (THEORY §6.3 item 3): the spec's pull
+    # towards the measured motion, plus a hard limit on how far the virtual state may lead it
+    # (|xv - x| <= aw_gap, |xv' - x'| <= aw_speed), because under a sustained saturating drive
+    # rho f/Mv outruns any pull rate. Both only move xv (not in S) or shrink |xv'| (passive).
     windup = ca.logic_or(ca.logic_or(saturated, limited), beta < 1)
     pull = dt / prm["tau_aw"]
-    xv_next = ca.if_else(windup, xv_moved + pull * (x - xv_moved), xv_moved)
+    xv_pulled = xv_moved + pull * (x - xv_moved)
+    xv_next = ca.if_else(windup, ca.fmin(ca.fmax(xv_pulled, x - prm["aw_gap"]), x + prm["aw_gap"]), xv_moved)
     candidate = xv_dot_next + pull * (xdot_f - xv_dot_next)
-    shrink = ca.logic_and(windup, ca.fabs(candidate) < ca.fabs(xv_dot_next))
-    xv_dot_final = ca.if_else(shrink, candidate, xv_dot_next)
+    candidate = ca.fmin(ca.fmax(candidate, xdot_f - prm["aw_speed"]), xdot_f + prm["aw_speed"])
+    speed = ca.fabs(xv_dot_next)
+    candidate = ca.fmin(ca.fmax(candidate, -speed), speed)  # never increase |xv'|
+    xv_dot_final = ca.if_else(windup, candidate, xv_dot_next)
     dropped_by_windup = 0.5 * prm["Mv"] * (xv_dot_next ** 2 - xv_dot_final ** 2)
 
     u = ca.if_else(ok, u_cmd, 0.0)

@@ -15,10 +15,10 @@ from runtime.simulate import CController, simulate
 
 RUNS_PER_MODEL = 52
 KINDS = ("free", "wall", "resist", "release")
-# J: what the telescoping bookkeeping may miss over an 8 s run. The worst case is a loop chattering
-# against an end stop (the fastest motion aliases at the 1 kHz sample rate): 0.062 J, seen in the
-# 'resist' runs of hpa_adb; a free or contact run misses below 0.01 J.
-ACCOUNTING_LIMIT = 0.1
+# J: what the telescoping bookkeeping may miss over an 8 s run (worst seen in this suite: 0.019 J;
+# it grows with motion the 1 kHz samples do not resolve: end-stop impacts, a valve saturating
+# at 8 Hz, see tests/test_coordination.py).
+ACCOUNTING_LIMIT = 0.05
 
 
 def _random_gains(rng):

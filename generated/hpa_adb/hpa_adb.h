@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     3f1047fa48513a4c155343702a32ebe72350045052360dc0ac594bae32928daf
- * generator hash: 363b1d27ee711d7abc76a178d19897463adeae6b3b26209dc7b084f33628d2eb
+ * generator hash: 9e6b465026e41962d6f3f5e703bf8f6a6bda5e28000a72f2c1c5b03c13365382
  * Arithmetic operations per function:
  *   valve_flow                       39
  *   valve_flows                     132
@@ -19,7 +19,7 @@
  *   port_gains                      990
  *   energy_rates                    875
  *   controller_init                 389
- *   controller_step                1635
+ *   controller_step                1619
  *   design_flows                    173
  */
 /* ========================================================================================== */
@@ -222,10 +222,10 @@ int hpa_adb_port_gains(const double *in, double *out);
 int hpa_adb_energy_rates(const double *in, double *out);
 
 /* hpa_adb_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
- *   in:  meas[5] (mixed), params[13] (mixed)
+ *   in:  meas[5] (mixed), params[15] (mixed)
  *   out: state[11] (mixed)
  *   operations: 389 (add 98, mul 106, div 32, sqrt 1, transcendental 26, compare 75, select 51) */
-#define HPA_ADB_CONTROLLER_INIT_N_IN 18
+#define HPA_ADB_CONTROLLER_INIT_N_IN 20
 #define HPA_ADB_CONTROLLER_INIT_N_OUT 11
 #define HPA_ADB_CONTROLLER_INIT_N_WORK 29  /* scalar temporaries on the stack */
 #define HPA_ADB_CONTROLLER_INIT_IN_MEAS 0
@@ -248,6 +248,8 @@ int hpa_adb_energy_rates(const double *in, double *out);
 #define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_TAU_V 15
 #define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_TAU_AW 16
 #define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_DT 17
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_AW_GAP 18
+#define HPA_ADB_CONTROLLER_INIT_IN_PARAMS_AW_SPEED 19
 #define HPA_ADB_CONTROLLER_INIT_OUT_STATE 0
 #define HPA_ADB_CONTROLLER_INIT_OUT_STATE_XV 0
 #define HPA_ADB_CONTROLLER_INIT_OUT_STATE_XV_DOT 1
@@ -263,12 +265,12 @@ int hpa_adb_energy_rates(const double *in, double *out);
 int hpa_adb_controller_init(const double *in, double *out);
 
 /* hpa_adb_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
- *   in:  state[11] (mixed), meas[5] (mixed), params[13] (mixed)
+ *   in:  state[11] (mixed), meas[5] (mixed), params[15] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed)
- *   operations: 1635 (add 436, mul 398, div 107, sqrt 8, transcendental 73, compare 337, select 276) */
-#define HPA_ADB_CONTROLLER_STEP_N_IN 29
+ *   operations: 1619 (add 435, mul 398, div 107, sqrt 8, transcendental 73, compare 333, select 265) */
+#define HPA_ADB_CONTROLLER_STEP_N_IN 31
 #define HPA_ADB_CONTROLLER_STEP_N_OUT 34
-#define HPA_ADB_CONTROLLER_STEP_N_WORK 126  /* scalar temporaries on the stack */
+#define HPA_ADB_CONTROLLER_STEP_N_WORK 125  /* scalar temporaries on the stack */
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1
@@ -301,6 +303,8 @@ int hpa_adb_controller_init(const double *in, double *out);
 #define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_TAU_V 26
 #define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_TAU_AW 27
 #define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_DT 28
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_AW_GAP 29
+#define HPA_ADB_CONTROLLER_STEP_IN_PARAMS_AW_SPEED 30
 #define HPA_ADB_CONTROLLER_STEP_OUT_U 0
 #define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE 1
 #define HPA_ADB_CONTROLLER_STEP_OUT_NEXT_STATE_XV 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     7123bd974fdadc2fc7fc44abc9899dd7d0e0be1beb0d5824ad87ce9c44d87cf0
- * generator hash: 363b1d27ee711d7abc76a178d19897463adeae6b3b26209dc7b084f33628d2eb
+ * generator hash: 9e6b465026e41962d6f3f5e703bf8f6a6bda5e28000a72f2c1c5b03c13365382
  * Arithmetic operations per function:
  *   valve_flow                       39
  *   valve_flows                     132
@@ -19,7 +19,7 @@
  *   port_gains                      233
  *   energy_rates                    111
  *   controller_init                 139
- *   controller_step                1112
+ *   controller_step                1096
  *   design_flows                    159
  */
 /* ========================================================================================== */
@@ -222,10 +222,10 @@ int hpa_iso_port_gains(const double *in, double *out);
 int hpa_iso_energy_rates(const double *in, double *out);
 
 /* hpa_iso_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
- *   in:  meas[5] (mixed), params[13] (mixed)
+ *   in:  meas[5] (mixed), params[15] (mixed)
  *   out: state[11] (mixed)
  *   operations: 139 (add 44, mul 33, div 8, sqrt 1, transcendental 2, compare 30, select 21) */
-#define HPA_ISO_CONTROLLER_INIT_N_IN 18
+#define HPA_ISO_CONTROLLER_INIT_N_IN 20
 #define HPA_ISO_CONTROLLER_INIT_N_OUT 11
 #define HPA_ISO_CONTROLLER_INIT_N_WORK 27  /* scalar temporaries on the stack */
 #define HPA_ISO_CONTROLLER_INIT_IN_MEAS 0
@@ -248,6 +248,8 @@ int hpa_iso_energy_rates(const double *in, double *out);
 #define HPA_ISO_CONTROLLER_INIT_IN_PARAMS_TAU_V 15
 #define HPA_ISO_CONTROLLER_INIT_IN_PARAMS_TAU_AW 16
 #define HPA_ISO_CONTROLLER_INIT_IN_PARAMS_DT 17
+#define HPA_ISO_CONTROLLER_INIT_IN_PARAMS_AW_GAP 18
+#define HPA_ISO_CONTROLLER_INIT_IN_PARAMS_AW_SPEED 19
 #define HPA_ISO_CONTROLLER_INIT_OUT_STATE 0
 #define HPA_ISO_CONTROLLER_INIT_OUT_STATE_XV 0
 #define HPA_ISO_CONTROLLER_INIT_OUT_STATE_XV_DOT 1
@@ -263,12 +265,12 @@ int hpa_iso_energy_rates(const double *in, double *out);
 int hpa_iso_controller_init(const double *in, double *out);
 
 /* hpa_iso_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
- *   in:  state[11] (mixed), meas[5] (mixed), params[13] (mixed)
+ *   in:  state[11] (mixed), meas[5] (mixed), params[15] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed)
- *   operations: 1112 (add 331, mul 230, div 61, sqrt 6, transcendental 21, compare 247, select 216) */
-#define HPA_ISO_CONTROLLER_STEP_N_IN 29
+ *   operations: 1096 (add 330, mul 230, div 61, sqrt 6, transcendental 21, compare 243, select 205) */
+#define HPA_ISO_CONTROLLER_STEP_N_IN 31
 #define HPA_ISO_CONTROLLER_STEP_N_OUT 34
-#define HPA_ISO_CONTROLLER_STEP_N_WORK 112  /* scalar temporaries on the stack */
+#define HPA_ISO_CONTROLLER_STEP_N_WORK 111  /* scalar temporaries on the stack */
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE_XV_DOT 1
@@ -301,6 +303,8 @@ int hpa_iso_controller_init(const double *in, double *out);
 #define HPA_ISO_CONTROLLER_STEP_IN_PARAMS_TAU_V 26
 #define HPA_ISO_CONTROLLER_STEP_IN_PARAMS_TAU_AW 27
 #define HPA_ISO_CONTROLLER_STEP_IN_PARAMS_DT 28
+#define HPA_ISO_CONTROLLER_STEP_IN_PARAMS_AW_GAP 29
+#define HPA_ISO_CONTROLLER_STEP_IN_PARAMS_AW_SPEED 30
 #define HPA_ISO_CONTROLLER_STEP_OUT_U 0
 #define HPA_ISO_CONTROLLER_STEP_OUT_NEXT_STATE 1
 #define HPA_ISO_CONTROLLER_STEP_OUT_NEXT_STATE_XV 1

@@ -1,0 +1,101 @@
+"""Co-ordination performance on the truth plant with sensor noise, both design models [THEORY §6, issue 4]."""
+import numpy as np
+import pytest
+
+from derive import hpa
+from derive.modelfile import load_model
+from runtime import load
+from runtime.scenarios import random_scenario
+from runtime.simulate import CController, PythonController, simulate
+
+RUNS = 24  # alternating free / wall
+LIMIT = {"free": 1.0e-3, "wall": 3.5e-3}  # m, the DSCC 2009 experimental figures
+AIM = {"free": 0.5e-3, "wall": 2.0e-3}
+
+
+@pytest.mark.slow
+def test_position_co_ordination_and_amplified_force_over_randomised_runs(model_name):
+    rng = np.random.default_rng(7)
+    worst = {"free": 0.0, "wall": 0.0}
+    worst_force = 0.0
+    for k in range(RUNS):
+        kind = ("free", "wall")[k % 2]
+        result = simulate(random_scenario(rng, model_name, kind), progress=False)
+        m, log = result.metrics, result.log
+        assert m["nan_count"] == 0
+        worst[kind] = max(worst[kind], m["rms_position_error"])
+        if kind == "wall":
+            contact = log["Fe"] < -5.0
+            assert contact.mean() > 0.05  # the run really pressed on the wall
+            amplified = result.gains["rho"] * log["Fh"][contact]
+            rel = np.sqrt(np.mean((log["Fa"][contact] - amplified) ** 2) / np.mean(amplified ** 2))
+            worst_force = max(worst_force, rel)
+    print(f"{model_name}: worst RMS x - xv {worst['free'] * 1e3:.2f} mm free (aim {AIM['free'] * 1e3} mm), "
+          f"{worst['wall'] * 1e3:.2f} mm contact (aim {AIM['wall'] * 1e3} mm); worst RMS (Fa - rho Fh)/rho Fh "
+          f"in contact {worst_force:.3f}")
+    for kind in LIMIT:
+        assert worst[kind] <= LIMIT[kind], (kind, worst[kind])
+    assert worst_force <= 0.25
+
+
+def test_valve_saturation_is_handled_by_anti_windup(model_name):
+    """A stiff person driving a 2 cm, 8 Hz motion saturates the valve most of the time (without
+    reaching the end stops); the virtual state must not run away and the loop must stay passive."""
+    sc = random_scenario(np.random.default_rng(3), model_name, "free",
+                         human={"stiffness": 3000.0, "damping": 40.0,
+                                "intent": {"kind": "sine", "amplitude": 0.02, "frequency": 8.0, "offset": 0.05}})
+    result = simulate(sc, progress=False)
+    log, m = result.log, result.metrics
+    saturated = (log["diag_status"].astype(int) & hpa.SATURATED) != 0
+    assert saturated.mean() > 0.3, "the scenario must saturate the valve"
+    assert 0.0 < log["x"].min() and log["x"].max() < sc_stroke(model_name)
+    assert m["nan_count"] == 0 and m["passivity_certificate_min"] >= 0
+    assert np.max(np.abs(log["x"] - log["diag_xv"])) < 0.01  # the anti-windup gap plus one step
+    assert np.max(np.abs(log["diag_xv_dot"])) < 3.0  # the motion's peak speed is about 1 m/s
+
+
+def sc_stroke(model_name):
+    from conftest import ROOT
+
+    return hpa.Design(load_model(ROOT / "models" / f"{model_name}.toml")).stroke
+
+
+def test_bad_measurements_in_the_loop_close_the_valve_and_the_loop_recovers(model_name):
+    """NaN and out-of-range sensor values for 30 ms at t = 2 s; the generated C handles them."""
+    compiled = load(model_name)
+    sc = random_scenario(np.random.default_rng(11), model_name, "free")
+    inner = CController(compiled, sc.controller)
+    bound = inner.step_fn.bind()
+    bound.inputs["params"][:] = inner.params
+    n_state = len(inner.state_names)
+    counter = {"k": 0}
+    faults = {2000 + i: ("P1", np.nan) if i % 3 == 0 else ("x", 1.0) if i % 3 == 1 else ("Fh", np.inf)
+              for i in range(30)}
+
+    def init(meas):
+        state = inner.init(meas)
+        bound.inputs["state"][:] = state
+        return state
+
+    def step(meas):
+        k = counter["k"]
+        counter["k"] += 1
+        meas = meas.copy()
+        if k in faults:
+            name, value = faults[k]
+            meas[inner.meas_names.index(name)] = value
+        bound.inputs["meas"][:] = meas
+        out = bound()
+        bound.inputs["state"][:] = out[1:1 + n_state]
+        return out[0], out[1:1 + n_state].copy(), out[1 + n_state:].copy()
+
+    ctrl = PythonController(step, init, inner.state_names, inner.diag_names, inner.gains)
+    result = simulate(sc, controller=ctrl, progress=False)
+    log, m = result.log, result.metrics
+    status = log["diag_status"].astype(int)
+    bad = (status & hpa.BAD_MEASUREMENT) != 0
+    assert list(np.flatnonzero(bad)) == sorted(faults)
+    assert np.all(log["u"][bad] == 0.0)
+    assert m["nan_count"] == 0 and m["passivity_certificate_min"] >= 0
+    late = log["t"] > 4.0
+    assert np.sqrt(np.mean((log["x"][late] - log["diag_xv"][late]) ** 2)) < 1e-3
