@@ -57,6 +57,15 @@ DEFAULT_GAINS = {
 PARAM_UNITS = {"rho": "1", "Mv": "kg", "KE": "N s/m", "KP": "N/m", "lam": "1/s", "E_min": "J", "E_max": "J",
                "E_f0": "J", "f_cutoff": "Hz", "v_tau": "s", "tau_v": "s", "tau_aw": "s", "dt": "s",
                "aw_gap": "m", "aw_speed": "m/s"}
+# Each parameter is clamped into this range inside the C (a NaN becomes an end), so no parameter
+# vector can make the controller divide by zero or return NaN. E_min/E_max/E_f0 are wide on purpose:
+# a test disables the bound with E_min = -1e9.
+PARAM_RANGES = {
+    "rho": (0.0, 100.0), "Mv": (1e-3, 1e3), "KE": (0.0, 1e5), "KP": (0.0, 1e7), "lam": (0.0, 1e6),
+    "E_min": (-1e12, 1e12), "E_max": (-1e12, 1e12), "E_f0": (-1e12, 1e12),
+    "f_cutoff": (1e-3, 1e4), "v_tau": (1e-6, 1.0), "tau_v": (1e-6, 1.0), "tau_aw": (1e-6, 100.0),
+    "dt": (1e-6, 1.0), "aw_gap": (1e-6, 1.0), "aw_speed": (1e-6, 100.0),
+}
 DIAGNOSTICS = ("Fad", "Fad_dot", "Fa", "W_act", "W_e", "E_f", "p_x", "status", "beta", "xv", "xv_dot",
                "f", "f_dot", "discarded", "virtual_work", "u_des", "delta", "xE", "xE_dot", "xdot_f",
                "N", "Gam")
@@ -355,6 +364,15 @@ def _unpack(vec, names):
     return {n: vec[i] for i, n in enumerate(names)}
 
 
+def _parameters(vec):
+    """The parameter vector by name, each clamped into :data:`PARAM_RANGES`."""
+    out = {}
+    for i, n in enumerate(DEFAULT_GAINS):
+        lo, hi = PARAM_RANGES[n]
+        out[n] = ca.fmin(ca.fmax(vec[i], lo), hi)  # emitted as selects: NaN goes to an end
+    return out
+
+
 def functions(model) -> list:
     d = Design(model)
     state_port = Port("state", "mixed", "controller state (see elements)", elements=STATE)
@@ -365,11 +383,11 @@ def functions(model) -> list:
 
     def step(sx):
         u, nxt, diag = _step(d, _unpack(sx["state"], STATE), _unpack(sx["meas"], MEASUREMENTS),
-                             _unpack(sx["params"], tuple(DEFAULT_GAINS)))
+                             _parameters(sx["params"]))
         return {"u": u, "next_state": nxt, "diag": diag}
 
     def init(sx):
-        return {"state": _init(d, _unpack(sx["meas"], MEASUREMENTS), _unpack(sx["params"], tuple(DEFAULT_GAINS)))}
+        return {"state": _init(d, _unpack(sx["meas"], MEASUREMENTS), _parameters(sx["params"]))}
 
     def flows(sx):
         m1, m2 = _design_flows(d, sx["P1"], sx["P2"], sx["u"])

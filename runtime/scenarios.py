@@ -96,8 +96,8 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         _f("v_tau", "s", "velocity filter time constant", 0.0, 1.0, low_open=True),
         _f("tau_v", "s", "valve lag of the controller's valve model", 0.0, 1.0, low_open=True),
         _f("tau_aw", "s", "anti-windup time constant", 0.0, 100.0, low_open=True),
-        _f("aw_gap", "m", "anti-windup: largest |xv - x| while the valve saturates", 0.0, 1.0, low_open=True),
-        _f("aw_speed", "m/s", "anti-windup: largest |xv' - x'| while the valve saturates", 0.0, 100.0,
+        _f("aw_gap", "m", "anti-windup: largest lead of xv over x while the valve saturates", 0.0, 1.0, low_open=True),
+        _f("aw_speed", "m/s", "anti-windup: largest lead of xv' over x' while the valve saturates", 0.0, 100.0,
            low_open=True),
     ),
     "plant": (  # every key optional; defaults are plant_step's parameter defaults (manifest)

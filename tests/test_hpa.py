@@ -119,6 +119,8 @@ def test_outputs_are_finite_over_a_wide_random_envelope(model, compiled):
         state.update(xv=rng.uniform(-0.1, 0.2), E_f=rng.uniform(-1, 3), x_prev=rng.uniform(0, d.stroke),
                      u_valve=rng.uniform(-d.u_max, d.u_max), W_prev=rng.uniform(0, 50), Fa_prev=rng.uniform(-500, 500))
         gains = dict(DEFAULT_GAINS, rho=rng.uniform(1, 6), Mv=rng.uniform(0.3, 3), KP=rng.uniform(0, 1e4))
+        if rng.uniform() < 0.2:  # nonsense parameters are clamped, never a division by zero
+            gains[rng.choice(PARAM_NAMES)] = rng.choice([0.0, -1.0, float("nan"), float("inf"), 1e30])
         step.inputs["state"][:] = _vec(state, STATE)
         step.inputs["meas"][:] = _vec(meas, MEASUREMENTS)
         step.inputs["params"][:] = _vec(gains, PARAM_NAMES)

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     3f1047fa48513a4c155343702a32ebe72350045052360dc0ac594bae32928daf
- * generator hash: 9e6b465026e41962d6f3f5e703bf8f6a6bda5e28000a72f2c1c5b03c13365382
+ * generator hash: 4e53ccf480eb56f92e026eb618637a9b85ee668d6c1b0a971ffd4dffdae712e0
  * Arithmetic operations per function:
  *   valve_flow                       39
  *   valve_flows                     132
@@ -18,8 +18,8 @@
  *   actuator_exergy                 207
  *   port_gains                      990
  *   energy_rates                    875
- *   controller_init                 389
- *   controller_step                1619
+ *   controller_init                 391
+ *   controller_step                1647
  *   design_flows                    173
  */
 /* ========================================================================================== */
@@ -224,7 +224,7 @@ int hpa_adb_f32_energy_rates(const float *in, float *out);
 /* hpa_adb_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
  *   in:  meas[5] (mixed), params[15] (mixed)
  *   out: state[11] (mixed)
- *   operations: 389 (add 98, mul 106, div 32, sqrt 1, transcendental 26, compare 75, select 51) */
+ *   operations: 391 (add 98, mul 106, div 32, sqrt 1, transcendental 26, compare 77, select 51) */
 #define HPA_ADB_F32_CONTROLLER_INIT_N_IN 20
 #define HPA_ADB_F32_CONTROLLER_INIT_N_OUT 11
 #define HPA_ADB_F32_CONTROLLER_INIT_N_WORK 29  /* scalar temporaries on the stack */
@@ -267,10 +267,10 @@ int hpa_adb_f32_controller_init(const float *in, float *out);
 /* hpa_adb_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[15] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed)
- *   operations: 1619 (add 435, mul 398, div 107, sqrt 8, transcendental 73, compare 333, select 265) */
+ *   operations: 1647 (add 435, mul 398, div 107, sqrt 8, transcendental 73, compare 361, select 265) */
 #define HPA_ADB_F32_CONTROLLER_STEP_N_IN 31
 #define HPA_ADB_F32_CONTROLLER_STEP_N_OUT 34
-#define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 125  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 126  /* scalar temporaries on the stack */
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

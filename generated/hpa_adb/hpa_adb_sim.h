@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     3f1047fa48513a4c155343702a32ebe72350045052360dc0ac594bae32928daf
- * generator hash: 9e6b465026e41962d6f3f5e703bf8f6a6bda5e28000a72f2c1c5b03c13365382
+ * generator hash: 4e53ccf480eb56f92e026eb618637a9b85ee668d6c1b0a971ffd4dffdae712e0
  * Arithmetic operations per function:
  *   plant_step                    18992
  *   plant_init                       69

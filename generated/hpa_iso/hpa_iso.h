@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     7123bd974fdadc2fc7fc44abc9899dd7d0e0be1beb0d5824ad87ce9c44d87cf0
- * generator hash: 9e6b465026e41962d6f3f5e703bf8f6a6bda5e28000a72f2c1c5b03c13365382
+ * generator hash: 4e53ccf480eb56f92e026eb618637a9b85ee668d6c1b0a971ffd4dffdae712e0
  * Arithmetic operations per function:
  *   valve_flow                       39
  *   valve_flows                     132
@@ -18,8 +18,8 @@
  *   actuator_exergy                 207
  *   port_gains                      233
  *   energy_rates                    111
- *   controller_init                 139
- *   controller_step                1096
+ *   controller_init                 141
+ *   controller_step                1124
  *   design_flows                    159
  */
 /* ========================================================================================== */
@@ -224,7 +224,7 @@ int hpa_iso_energy_rates(const double *in, double *out);
 /* hpa_iso_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
  *   in:  meas[5] (mixed), params[15] (mixed)
  *   out: state[11] (mixed)
- *   operations: 139 (add 44, mul 33, div 8, sqrt 1, transcendental 2, compare 30, select 21) */
+ *   operations: 141 (add 44, mul 33, div 8, sqrt 1, transcendental 2, compare 32, select 21) */
 #define HPA_ISO_CONTROLLER_INIT_N_IN 20
 #define HPA_ISO_CONTROLLER_INIT_N_OUT 11
 #define HPA_ISO_CONTROLLER_INIT_N_WORK 27  /* scalar temporaries on the stack */
@@ -267,10 +267,10 @@ int hpa_iso_controller_init(const double *in, double *out);
 /* hpa_iso_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[15] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed)
- *   operations: 1096 (add 330, mul 230, div 61, sqrt 6, transcendental 21, compare 243, select 205) */
+ *   operations: 1124 (add 330, mul 230, div 61, sqrt 6, transcendental 21, compare 271, select 205) */
 #define HPA_ISO_CONTROLLER_STEP_N_IN 31
 #define HPA_ISO_CONTROLLER_STEP_N_OUT 34
-#define HPA_ISO_CONTROLLER_STEP_N_WORK 111  /* scalar temporaries on the stack */
+#define HPA_ISO_CONTROLLER_STEP_N_WORK 113  /* scalar temporaries on the stack */
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE_XV_DOT 1
