@@ -44,6 +44,7 @@ from .scenarios import Scenario, ScenarioError, controller_defaults
 MAGIC = 6755399441055744.0  # 1.5 * 2**52: (v + MAGIC) - MAGIC is v rounded to an integer (|v| < 2**51), NaN-safe
 PROGRESS_EVERY = 2.0  # s of wall time between progress lines on stderr
 CHUNK = 2000  # control steps between progress checks
+C_LOOP = True  # run the steps in runtime/closed_loop.c (same operations, bit-identical logs); False: in Python
 
 METRIC_KEYS = ("rms_velocity_error", "rms_position_error", "rms_force_error", "passivity_margin_min",
                "energy_accounting_error", "passivity_certificate_min", "tank_energy_min",
@@ -242,11 +243,18 @@ def _loop_c(controller, state0, pb, meas_idx, noise, quantised, env, calls, plan
     extra_calls = range(calls - 1)
     add = np.add
     last_report = t_start
+    c_loop = None
+    if C_LOOP:
+        from .closed_loop import ClosedLoop
+
+        c_loop = ClosedLoop(cb, pb, meas_idx, quantised, calls, noise, env, ctrl_log, plant_log)
     for k0 in range(0, n, CHUNK):
         k1 = min(k0 + CHUNK, n)
+        if c_loop is not None:
+            c_loop.run(k0, k1)
         # iterating rows (not indexing them) is the cheapest way to get each step's views
         for noise_k, env_k, ctrl_row, plant_row in zip(noise[k0:k1], env[k0:k1], ctrl_log[k0:k1],
-                                                       plant_log[k0 + 1:k1 + 1]):
+                                                       plant_log[k0 + 1:k1 + 1]) if c_loop is None else ():
             if y_meas is not None:
                 add(y_meas, noise_k, out=c_meas)
             else:

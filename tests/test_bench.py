@@ -123,3 +123,26 @@ def test_quick_benchmark_end_to_end(tmp_path):
     assert {"overhead_us_per_step", "realtime_factor"} <= set(data["loop"])
     assert data["machine"]["cores"] >= 1 and data["machine"]["quick"] is True
     assert "hpa_iso/valve_flow" in bench_run.format_table(results)
+
+
+@pytest.mark.parametrize("scenario_name", ("hpa_iso_free", "hpa_adb_wall", "random adb resist, 2 plant calls"))
+def test_c_loop_matches_python_loop(scenario_name, monkeypatch):
+    """runtime/closed_loop.c runs simulate's steps with the same operations: the logs are identical bit for bit."""
+    from runtime import simulate as sim
+    from runtime.scenarios import load_scenario, random_scenario
+
+    if scenario_name.startswith("random"):  # several plant calls per control step, every noise and quantum
+        scenario = random_scenario(np.random.default_rng(7), "hpa_adb", "resist", duration=1.0, plant_substeps=40)
+    else:
+        scenario = load_scenario(scenario_name)
+    logs = {}
+    for c_loop in (False, True):
+        monkeypatch.setattr(sim, "C_LOOP", c_loop)
+        result = sim.simulate(scenario, progress=False)
+        logs[c_loop] = result.log
+    assert result.extra["calls_per_step"] == (2 if scenario_name.startswith("random") else 1)
+    python, c = logs[False], logs[True]
+    assert python.dtype == c.dtype and len(python) == int(round(scenario.duration * scenario.control_rate))
+    for name in python.dtype.names:
+        assert np.array_equal(python[name], c[name], equal_nan=True), name
+    assert np.all(np.isfinite(c["x"]))
