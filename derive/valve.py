@@ -11,7 +11,7 @@ The laminar segment [R] is matched in value at ``r_lam``; it makes ``dPsi/dPd`` 
 ``Pd = Pu``, where the isentropic law has an infinite slope. Flow reverses for ``Pd > Pu``:
 ``Psi(Pu, Pd) = -Psi(Pd, Pu)``, with ``Tu`` the temperature of the gas that flows. Both sides give
 the same slope ``-Psi(r_lam)/((1 - r_lam) sqrt(R Tu))`` at ``Pd = Pu``, so Psi is C^1 there
-(tests/test_valve.py). The subsonic branch is written with one ``log`` and ``exp``/``expm1``
+(tests/test_valve.py). The subsonic branch is written with one ``log1p`` and one ``expm1``
 instead of two ``pow`` calls, which is exact, cancellation-free as ``r -> 1``, and cheaper in float.
 The law is written in the relative drop ``d = (Pu - Pd)/Pu`` (exact for near-equal pressures) and
 every Piecewise branch takes a clamped drop, so no branch can produce NaN/Inf when not taken.
@@ -41,12 +41,16 @@ def subsonic_coefficient(gamma: sp.Expr) -> sp.Expr:
 
 def isentropic_shape(r: sp.Expr, gamma: sp.Expr) -> sp.Expr:
     """``C2 r^(1/gamma) sqrt(1 - r^((gamma-1)/gamma))`` for ``0 < r <= 1`` [S 3.27]."""
-    return isentropic_shape_of_log(sp.log(r), gamma)
+    return subsonic_coefficient(gamma) * r ** (1 / gamma) * sp.sqrt(1 - r ** ((gamma - 1) / gamma))
 
 
-def isentropic_shape_of_log(lr: sp.Expr, gamma: sp.Expr) -> sp.Expr:
-    """The subsonic shape from ``lr = log r``: one exp and one expm1 instead of two pow calls."""
-    return subsonic_coefficient(gamma) * sp.exp(lr / gamma) * sp.sqrt(-expm1(lr * (gamma - 1) / gamma))
+def isentropic_shape_of_drop(d: sp.Expr, gamma: sp.Expr) -> sp.Expr:
+    """The subsonic shape at ``r = 1 - d``: one log1p and one expm1 instead of two pow calls.
+
+    With ``t = r^((gamma-1)/gamma) - 1 = expm1(log1p(-d) (gamma-1)/gamma)``, ``r^(1/gamma) = r/(1+t)``
+    and ``1 - r^((gamma-1)/gamma) = -t``, both without cancellation."""
+    t = expm1(log1p(-d) * (gamma - 1) / gamma)
+    return subsonic_coefficient(gamma) * (1 - d) / (1 + t) * sp.sqrt(-t)
 
 
 def flow_shape(d: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr) -> sp.Expr:
@@ -59,7 +63,7 @@ def flow_shape(d: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr) -> sp.Expr:
     """
     pcr = critical_ratio(gamma)
     d_sub = sp.Min(sp.Max(d, 1 - r_lam), 1 - pcr)  # clamped: the branch is finite off its range
-    subsonic = isentropic_shape_of_log(log1p(-d_sub), gamma)
+    subsonic = isentropic_shape_of_drop(d_sub, gamma)
     laminar = isentropic_shape(r_lam, gamma) * d / (1 - r_lam)
     return sp.Piecewise(
         (choked_coefficient(gamma), d >= 1 - pcr),

@@ -80,3 +80,13 @@ def test_five_three_valve_branches(compiled, model):
     assert out["mdot2"] == pytest.approx(compiled.valve_flow(Pu=Ps, Pd=P2, Tu=T2, u=u)["mdot"], rel=1e-14)
     closed = compiled.valve_flows(P1=P1, P2=P2, T1=T1, T2=T2, u=0.0)
     assert closed == {"mdot1": 0.0, "mdot2": 0.0}
+
+
+def test_emitted_subsonic_form_equals_the_textbook_law():
+    """The log1p/expm1 form (one fewer transcendental) is the same function as THEORY §2's."""
+    g = sp.Rational(7, 5)
+    for d in ("0.0001", "0.005", "0.1", "0.3", "0.47"):
+        dd = sp.Float(d, 50)
+        a = sp.N(valve.isentropic_shape_of_drop(dd, g), 40)
+        b = sp.N(valve.isentropic_shape(1 - dd, g), 40)
+        assert abs(a - b) < 1e-35 * abs(b)

@@ -3,10 +3,10 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     7123bd974fdadc2fc7fc44abc9899dd7d0e0be1beb0d5824ad87ce9c44d87cf0
- * generator hash: 4e53ccf480eb56f92e026eb618637a9b85ee668d6c1b0a971ffd4dffdae712e0
+ * generator hash: a0357d1f7c6372d5e37d1c17a67a33e4023f6476b03ffb761c4e4f640c12024c
  * Arithmetic operations per function:
- *   valve_flow                       39
- *   valve_flows                     132
+ *   valve_flow                       40
+ *   valve_flows                     134
  *   actuator_force                    4
  *   chamber_pressure_rate             4
  *   chamber_energy                   47
@@ -16,11 +16,11 @@
  *   actuator_energy                 129
  *   force_error_energy              133
  *   actuator_exergy                 207
- *   port_gains                      233
+ *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 141
- *   controller_step                1124
- *   design_flows                    159
+ *   controller_step                1128
+ *   design_flows                    163
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_ISO_F32_H
@@ -35,10 +35,10 @@ extern "C" {
 /* hpa_iso_f32_valve_flow: mass flow through one orifice, reversing for Pd > Pu, laminar near Pd = Pu. [S 3.26-3.28]; laminar region [R] tests/test_valve.py
  *   in:  Pu (Pa), Pd (Pa), Tu (K), u (m^2)
  *   out: mdot (kg/s)
- *   operations: 39 (add 6, mul 9, div 3, sqrt 2, transcendental 3, compare 10, select 6) */
+ *   operations: 40 (add 8, mul 8, div 4, sqrt 2, transcendental 2, compare 10, select 6) */
 #define HPA_ISO_F32_VALVE_FLOW_N_IN 4
 #define HPA_ISO_F32_VALVE_FLOW_N_OUT 1
-#define HPA_ISO_F32_VALVE_FLOW_N_WORK 11  /* scalar temporaries on the stack */
+#define HPA_ISO_F32_VALVE_FLOW_N_WORK 12  /* scalar temporaries on the stack */
 #define HPA_ISO_F32_VALVE_FLOW_IN_PU 0
 #define HPA_ISO_F32_VALVE_FLOW_IN_PD 1
 #define HPA_ISO_F32_VALVE_FLOW_IN_TU 2
@@ -49,7 +49,7 @@ int hpa_iso_f32_valve_flow(const float *in, float *out);
 /* hpa_iso_f32_valve_flows: chamber inflows of the 5/3 valve with the model's supply and ambient. [S 3.83-3.84]
  *   in:  P1 (Pa), P2 (Pa), T1 (K), T2 (K), u (m^2)
  *   out: mdot1 (kg/s), mdot2 (kg/s)
- *   operations: 132 (add 26, mul 18, div 10, sqrt 4, transcendental 6, compare 36, select 32) */
+ *   operations: 134 (add 30, mul 16, div 12, sqrt 4, transcendental 4, compare 36, select 32) */
 #define HPA_ISO_F32_VALVE_FLOWS_N_IN 5
 #define HPA_ISO_F32_VALVE_FLOWS_N_OUT 2
 #define HPA_ISO_F32_VALVE_FLOWS_N_WORK 21  /* scalar temporaries on the stack */
@@ -189,10 +189,10 @@ int hpa_iso_f32_actuator_exergy(const float *in, float *out);
 /* hpa_iso_f32_port_gains: air power per unit valve opening into W_act (gamma1) and W_e (gamma3), 5/3 valve. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N), u (m^2)
  *   out: gamma1 (W/m^2), gamma3 (W/m^2)
- *   operations: 233 (add 65, mul 54, div 20, sqrt 4, transcendental 10, compare 44, select 36) */
+ *   operations: 235 (add 69, mul 52, div 22, sqrt 4, transcendental 8, compare 44, select 36) */
 #define HPA_ISO_F32_PORT_GAINS_N_IN 5
 #define HPA_ISO_F32_PORT_GAINS_N_OUT 2
-#define HPA_ISO_F32_PORT_GAINS_N_WORK 39  /* scalar temporaries on the stack */
+#define HPA_ISO_F32_PORT_GAINS_N_WORK 38  /* scalar temporaries on the stack */
 #define HPA_ISO_F32_PORT_GAINS_IN_X 0
 #define HPA_ISO_F32_PORT_GAINS_IN_P1 1
 #define HPA_ISO_F32_PORT_GAINS_IN_P2 2
@@ -267,7 +267,7 @@ int hpa_iso_f32_controller_init(const float *in, float *out);
 /* hpa_iso_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[15] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed)
- *   operations: 1124 (add 330, mul 230, div 61, sqrt 6, transcendental 21, compare 271, select 205) */
+ *   operations: 1128 (add 338, mul 226, div 65, sqrt 6, transcendental 17, compare 271, select 205) */
 #define HPA_ISO_F32_CONTROLLER_STEP_N_IN 31
 #define HPA_ISO_F32_CONTROLLER_STEP_N_OUT 34
 #define HPA_ISO_F32_CONTROLLER_STEP_N_WORK 113  /* scalar temporaries on the stack */
@@ -346,7 +346,7 @@ int hpa_iso_f32_controller_step(const float *in, float *out);
 /* hpa_iso_f32_design_flows: chamber inflows of the controller's design flow model (what stage 2 inverts). [S 3.83-3.84]; adiabatic equivalent supply flow [R] THEORY §6.2
  *   in:  P1 (Pa), P2 (Pa), u (m^2)
  *   out: mdot1 (kg/s), mdot2 (kg/s)
- *   operations: 159 (add 27, mul 34, div 12, sqrt 4, transcendental 12, compare 42, select 28) */
+ *   operations: 163 (add 35, mul 30, div 16, sqrt 4, transcendental 8, compare 42, select 28) */
 #define HPA_ISO_F32_DESIGN_FLOWS_N_IN 3
 #define HPA_ISO_F32_DESIGN_FLOWS_N_OUT 2
 #define HPA_ISO_F32_DESIGN_FLOWS_N_WORK 25  /* scalar temporaries on the stack */

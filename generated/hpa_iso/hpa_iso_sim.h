@@ -3,9 +3,9 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     7123bd974fdadc2fc7fc44abc9899dd7d0e0be1beb0d5824ad87ce9c44d87cf0
- * generator hash: 4e53ccf480eb56f92e026eb618637a9b85ee668d6c1b0a971ffd4dffdae712e0
+ * generator hash: a0357d1f7c6372d5e37d1c17a67a33e4023f6476b03ffb761c4e4f640c12024c
  * Arithmetic operations per function:
- *   plant_step                    18992
+ *   plant_step                    19152
  *   plant_init                       69
  */
 /* ========================================================================================== */
@@ -21,7 +21,7 @@ extern "C" {
 /* hpa_iso_sim_plant_step: truth plant of the rig: 20 fixed RK4 sub-steps of dt/20 with energy accumulators. [R] tests/test_plant.py
  *   in:  state[13] (mixed), u_cmd (m^2), env[2] (mixed), params[16] (mixed)
  *   out: next_state[13] (mixed), y[9] (mixed)
- *   operations: 18992 (20 steps of 948 in a loop) (add 6229, mul 5652, div 1102, sqrt 340, transcendental 620, compare 2948, select 2101) */
+ *   operations: 19152 (20 steps of 956 in a loop) (add 6549, mul 5492, div 1262, sqrt 340, transcendental 460, compare 2948, select 2101) */
 #define HPA_ISO_SIM_PLANT_STEP_N_IN 32
 #define HPA_ISO_SIM_PLANT_STEP_N_OUT 22
 #define HPA_ISO_SIM_PLANT_STEP_N_WORK 149  /* scalar temporaries on the stack */
