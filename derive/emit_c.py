@@ -10,6 +10,10 @@ the outputs (column-major), with offsets given as macros in the header. The floa
 ``f``-suffixed literals and the ``f`` libm calls (``sqrtf``, ``expf``, ...), so its object needs
 no double-precision routine (checked with ``nm -u`` in tests/test_codegen.py); CasADi's own
 generator with ``casadi_real=float`` would still call ``pow``/``sqrt`` in double.
+
+The float flavour (the one firmware runs) is emitted in single assignment with CasADi's
+``if_else`` as one select (:func:`emit_function_fused`): same values, 17-30 % less code and
+instructions on a Cortex-M4F (docs/embedding.md). The double flavour keeps the plain form.
 """
 from __future__ import annotations
 
@@ -25,6 +29,7 @@ BANNER_RULE = "/* " + "=" * 90 + " */"
 class Flavour:
     suffix: str  # appended to the model prefix of every symbol: "" or "_f32"
     real: str
+    fused_selects: bool = False  # emit with emit_function_fused
 
     def literal(self, value: float) -> str:
         if not np.isfinite(value):
@@ -42,7 +47,7 @@ class Flavour:
 
 
 DOUBLE = Flavour("", "double")
-FLOAT32 = Flavour("_f32", "float")
+FLOAT32 = Flavour("_f32", "float", fused_selects=True)
 FLAVOURS = (DOUBLE, FLOAT32)
 
 # op -> (category for the operation count, C template with {0}, {1} for the operands)
@@ -162,6 +167,8 @@ def emit_function(f: ca.Function, c_name: str, flavour: Flavour, comment: str,
     for i in range(f.n_out()):
         if not f.sparsity_out(i).is_dense():
             raise ValueError(f"{f.name()}: output {f.name_out(i)} must be dense")
+    if flavour.fused_selects:
+        return emit_function_fused(f, c_name, flavour, comment, storage)
     in_off = _offsets([f.nnz_in(i) for i in range(f.n_in())])
     out_off = _offsets([f.nnz_out(i) for i in range(f.n_out())])
     names = {m: flavour.math(m) for m in _MATH}
@@ -200,3 +207,114 @@ def emit_function(f: ca.Function, c_name: str, flavour: Flavour, comment: str,
         f"{decl}  (void)in;\n" + "\n".join(lines) + "\n  return 0;\n}\n"
     )
     return EmittedFunction(c_name, body, operation_count(f), len(used))
+
+
+# Operations whose result is a truth value (0 or 1): emitted into ``int`` variables.
+_TRUTH_RESULTS = frozenset({ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_NOT, ca.OP_AND, ca.OP_OR})
+# Operand positions that are only tested for truth (so an ``int`` goes in without a cast).
+_TRUTH_OPERANDS = {ca.OP_NOT: (0, ), ca.OP_AND: (0, 1), ca.OP_OR: (0, 1), ca.OP_IF_ELSE_ZERO: (0, )}
+
+
+def fused_selects(instructions: dict[int, tuple], uses: dict[int, int]) -> tuple[dict[int, tuple], set[int]]:
+    """Where CasADi's expansion of ``if_else(c, a, b)`` can be one select.
+
+    SX ``if_else`` is ``(c ? a : 0) + (!c ? b : 0)``. For an addition of two such selects on ``c``
+    and ``!c`` that feed nothing else, returns ``{add: (c, a, b)}`` and the instructions the
+    fused form no longer needs (the two selects, and ``!c`` when nothing else uses it).
+    ``instructions``: value -> ``(op, argument values, extra)``; ``uses``: value -> use count
+    (updated for the removed ``!c`` uses).
+    """
+    fused: dict[int, tuple] = {}
+    dropped: set[int] = set()
+    for k, (op, args, _) in instructions.items():
+        if op != ca.OP_ADD or args[0] == args[1]:
+            continue
+        x, y = args
+        if (instructions[x][0] != ca.OP_IF_ELSE_ZERO or instructions[y][0] != ca.OP_IF_ELSE_ZERO
+                or uses[x] != 1 or uses[y] != 1):
+            continue
+        (cx, ax), (cy, ay) = instructions[x][1], instructions[y][1]
+        for c, a, not_c, b in ((cx, ax, cy, ay), (cy, ay, cx, ax)):
+            if instructions[not_c][0] == ca.OP_NOT and instructions[not_c][1][0] == c:
+                fused[k] = (c, a, b)
+                dropped |= {x, y}
+                uses[not_c] -= 1
+                if uses[not_c] == 0:
+                    dropped.add(not_c)
+                break
+    return fused, dropped
+
+
+def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: str,
+                        storage: str = "") -> EmittedFunction:
+    """Straight-line C for ``f`` in single assignment, with each ``if_else`` as one select.
+
+    Every instruction result gets its own variable (CasADi reuses work slots; the C compiler
+    allocates registers better without that), truth values live in ``int``, and CasADi's
+    ``(c ? a : 0) + (!c ? b : 0)`` becomes ``c ? a : b`` (:func:`fused_selects`). The value is the
+    same except that a zero result keeps its sign (``-0 + 0`` is ``+0``): the emitted functions are
+    the same numbers as :func:`emit_function` gives, for every input
+    (tests/test_firmware.py::test_fused_emission_gives_the_same_numbers).
+    """
+    in_off = _offsets([f.nnz_in(i) for i in range(f.n_in())])
+    out_off = _offsets([f.nnz_out(i) for i in range(f.n_out())])
+    names = {m: flavour.math(m) for m in _MATH}
+    names["zero"] = flavour.literal(0.0)
+    names["one"] = flavour.literal(1.0)
+    real = flavour.real
+    latest: dict[int, int] = {}  # CasADi work slot -> the value (instruction) it holds
+    slots: set[int] = set()
+    instructions: dict[int, tuple] = {}  # value -> (op, argument values, input/output offset or constant)
+    for k in range(f.n_instructions()):
+        op = f.instruction_id(k)
+        ins, outs = f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_OUTPUT:
+            instructions[k] = (op, (latest[ins[0]], ), out_off[outs[0]] + outs[1])
+            continue
+        if op == ca.OP_INPUT:
+            instructions[k] = (op, (), in_off[ins[0]] + ins[1])
+        elif op == ca.OP_CONST:
+            instructions[k] = (op, (), f.instruction_constant(k))
+        else:
+            instructions[k] = (op, tuple(latest[i] for i in ins), None)
+        latest[outs[0]] = k
+        slots.add(outs[0])
+    uses: dict[int, int] = {}
+    for _, args, _ in instructions.values():
+        for a in args:
+            uses[a] = uses.get(a, 0) + 1
+    fused, dropped = fused_selects(instructions, uses)
+    truth = {k for k, (op, _, _) in instructions.items() if op in _TRUTH_RESULTS}
+
+    def operand(value: int, as_truth: bool = False) -> str:
+        return f"w{value}" if as_truth or value not in truth else f"({real})w{value}"
+
+    lines, reals, ints = [], [], []
+    for k, (op, args, extra) in instructions.items():
+        if k in dropped:
+            continue
+        if op == ca.OP_OUTPUT:
+            lines.append(f"  out[{extra}] = {operand(args[0])};")
+            continue
+        if op == ca.OP_INPUT:
+            text = f"in[{extra}]"
+        elif op == ca.OP_CONST:
+            text = flavour.literal(extra)
+        elif k in fused:
+            c, a, b = fused[k]
+            text = f"{operand(c, True)} ? {operand(a)} : {operand(b)}"
+        else:
+            tested = _TRUTH_OPERANDS.get(op, ())
+            text = _OPS[op][1].format(*[operand(v, i in tested) for i, v in enumerate(args)], **names)
+        (ints if k in truth else reals).append(f"w{k}")
+        lines.append(f"  w{k} = {text};")
+    decl = []
+    for kind, variables in ((real, reals), ("int", ints)):
+        for j in range(0, len(variables), 12):
+            decl.append(f"  {kind} " + ", ".join(variables[j:j + 12]) + ";\n")
+    body = (
+        f"{comment}\n"
+        f"{storage}int {c_name}(const {real} *in, {real} *out)\n{{\n"
+        + "".join(decl) + "  (void)in;\n" + "\n".join(lines) + "\n  return 0;\n}\n"
+    )
+    return EmittedFunction(c_name, body, operation_count(f), len(slots))

@@ -35,7 +35,7 @@
 #define PNEUPASS_TOLERANCE 1.0e-4f
 #endif
 #ifndef PNEUPASS_REPEATS
-#define PNEUPASS_REPEATS 8u        /* calls per vector and timing: the slowest to 40/8 instructions */
+#define PNEUPASS_REPEATS 40u       /* calls per vector: the slowest vector timed to 40/40 = 1 instruction */
 #endif
 #define CALIBRATION_LOOPS 1000000u
 #define STACK_PAINT_WORDS 512u     /* 2 KB painted below the caller: twice the 1 KB budget */

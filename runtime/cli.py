@@ -173,7 +173,7 @@ def _cmd_firmware(args) -> int:
 
     try:
         report = firmware_report(args.model, args.functions or None, args.out, args.vectors,
-                                 math_header=not args.plain_newlib)
+                                 math_header=not args.plain_newlib, optimisation=f"-O{args.opt}")
     except FirmwareUsageError as exc:
         return _fail(str(exc))
     except FirmwareError as exc:
@@ -238,6 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
     fw.add_argument("--vectors", type=int, default=512, help="golden vectors per function")
     fw.add_argument("--out", help="build folder (default build/firmware/MODEL)")
     fw.add_argument("--plain-newlib", action="store_true", help="without firmware/pneupass_math.h")
+    fw.add_argument("--opt", default="s", choices=("s", "2", "3"), help="gcc -O level (default s)")
     fw.set_defaults(run=_cmd_firmware)
     b = sub.add_parser("bench", help="benchmark the generated C against the runtime, CasADi and lambdify")
     b.add_argument("--quick", action="store_true", help="fewer rounds and points; under 60 s")

@@ -63,8 +63,11 @@ TARGET_FLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp
 # -fno-math-errno: sqrtf/fabsf become single FPU instructions with no errno side effect.
 # -Wdouble-promotion (an error with -Werror): any float promoted to double fails the build.
 # -ffunction-sections: one section per function, so `size -A` gives each one's text.
-OBJECT_FLAGS = STRICT_FLAGS + ("-O2", "-fno-math-errno", "-Wdouble-promotion", "-ffunction-sections",
+OBJECT_FLAGS = STRICT_FLAGS + ("-fno-math-errno", "-Wdouble-promotion", "-ffunction-sections",
                                "-fdata-sections", "-fstack-usage")
+# -Os, as firmware is usually built: the adiabatic controller's code is 16.3 KB at -O2 (at the
+# 16 KB budget) and 13.7 KB at -Os, for 11 % more instructions (docs/embedding.md has both).
+OPTIMISATION = "-Os"
 MATH_HEADER = FIRMWARE_DIR / "pneupass_math.h"
 HARNESS_SOURCES = ("startup.c", "harness.c")
 LINKER_SCRIPT = FIRMWARE_DIR / "link.ld"
@@ -447,7 +450,8 @@ def select_functions(manifest: dict, names: list[str] | None) -> list[dict]:
 
 
 def build(model: str, functions: list[str] | None = None, folder: Path | None = None,
-          n_vectors: int = N_VECTORS, math_header: bool = True, generated_dir: Path = GENERATED_DIR) -> Build:
+          n_vectors: int = N_VECTORS, math_header: bool = True, generated_dir: Path = GENERATED_DIR,
+          optimisation: str = OPTIMISATION) -> Build:
     """Golden file, generated object and harness ELF for ``model`` in ``folder``.
 
     ``math_header`` force-includes ``firmware/pneupass_math.h`` into the generated object (the
@@ -475,7 +479,7 @@ def build(model: str, functions: list[str] | None = None, folder: Path | None = 
 
     gcc = "arm-none-eabi-gcc"
     include = ["-include", str(MATH_HEADER)] if math_header else []
-    _run([gcc, *TARGET_FLAGS, *OBJECT_FLAGS, *include, f"-I{src_dir}", "-c", str(src_dir / files["c"]),
+    _run([gcc, *TARGET_FLAGS, optimisation, *OBJECT_FLAGS, *include, f"-I{src_dir}", "-c", str(src_dir / files["c"]),
           "-o", str(out.object_file)], f"cross-compiling {files['c']}", cwd=folder)
     objects = [out.object_file]
     harness_flags = [*TARGET_FLAGS, *STRICT_FLAGS, "-O2", "-Wdouble-promotion", f"-I{FIRMWARE_DIR}",
@@ -674,9 +678,10 @@ def resolution_steps(case: GoldenCase, outputs: np.ndarray) -> float:
 
 def firmware_report(model: str, functions: list[str] | None = None, folder: Path | None = None,
                     n_vectors: int = N_VECTORS, math_header: bool = True,
-                    timeout: float = QEMU_TIMEOUT_S, generated_dir: Path = GENERATED_DIR) -> dict:
+                    timeout: float = QEMU_TIMEOUT_S, generated_dir: Path = GENERATED_DIR,
+                    optimisation: str = OPTIMISATION) -> dict:
     """Build, run and measure; the JSON object ``pneupass firmware`` prints."""
-    b = build(model, functions, folder, n_vectors, math_header, generated_dir)
+    b = build(model, functions, folder, n_vectors, math_header, generated_dir, optimisation)
     code, text = run_qemu(b.elf, timeout)
     run = parse_harness(text)
     if code != run.failures:
@@ -728,7 +733,7 @@ def firmware_report(model: str, functions: list[str] | None = None, folder: Path
                    if CONTROLLER in b.c_names else []},
         "linked_libraries": library_code(b.folder / "harness.map"),
         "linked_double_helpers": sorted(s for s in elf_symbols(b.elf) if s.startswith("__aeabi_d")),
-        "target": {"cpu": "cortex-m4f", "flags": list(TARGET_FLAGS) + list(OBJECT_FLAGS),
+        "target": {"cpu": "cortex-m4f", "flags": [*TARGET_FLAGS, optimisation, *OBJECT_FLAGS],
                    "math_header": math_header, "qemu": f"{QEMU_MACHINE} -icount shift=0",
                    "instructions_per_systick_tick": ipt},
         "error_measure": "max |y - ref| / max(|ref|, res / 2^-23); ref = host double build at the float32 "

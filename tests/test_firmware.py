@@ -105,8 +105,8 @@ def test_instruction_count_of_straight_line_code_is_exact(report):
     c_name = f"{report['model']}_f32_actuator_force"
     expected = fw.function_instructions(elf, c_name)
     measured = report["functions"]["actuator_force"]
-    assert measured["instructions_per_call"] == expected
-    assert measured["instructions_max"] == expected
+    assert measured["instructions_per_call"] == expected  # one long measurement: exact
+    assert abs(measured["instructions_max"] - expected) <= 2  # per vector: +-1 tick of the call and of the no-op
 
 
 def test_calibration_is_one_tick_per_40_instructions(report):
@@ -248,7 +248,7 @@ def test_timer_interrupt_example_runs_the_controller_at_1khz(tmp_path):
     inside its period, and no errno data linked."""
     _require_toolchain()
     gen = ROOT / "generated" / "hpa_iso"
-    flags = [*fw.TARGET_FLAGS, *fw.OBJECT_FLAGS]
+    flags = [*fw.TARGET_FLAGS, fw.OPTIMISATION, *fw.OBJECT_FLAGS]
     objs = []
     for src, extra in ((gen / "hpa_iso_f32.c", ["-include", str(fw.MATH_HEADER)]),
                        (fw.FIRMWARE_DIR / "example_isr.c", []), (fw.FIRMWARE_DIR / "startup.c", [])):

@@ -1,0 +1,85 @@
+"""The float flavour's fused emission (derive/emit_c.py::emit_function_fused) gives the same numbers.
+
+The float flavour is emitted in single assignment with CasADi's ``(c ? a : 0) + (!c ? b : 0)`` as
+``c ? a : b``; the plain emitter writes the expansion as it is. Both are compiled on the host and
+must agree exactly (a zero may differ in sign only) on random points of every embedded function.
+"""
+from __future__ import annotations
+
+import ctypes
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from derive.emit_c import FLOAT32, Flavour, emit_function, emit_function_fused
+from envelope import sample
+from runtime.build import compile_shared
+
+PLAIN_FLOAT = Flavour("_f32", "float")  # the float flavour without fusion
+
+
+def _compile(tmp_path, name: str, bodies: list[str]) -> ctypes.CDLL:
+    src = tmp_path / f"{name}.c"
+    src.write_text("#include <math.h>\n\n" + "\n".join(bodies))
+    return ctypes.CDLL(str(compile_shared([src], [tmp_path], ("-Wdouble-promotion", "-Wfloat-conversion"),
+                                          name=f"fused_{name}")))
+
+
+def test_if_else_becomes_one_select(tmp_path):
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    f = ca.Function("f", [x, y], [ca.if_else(x < y, x * y, x - y)])
+    body = emit_function_fused(f, "f", FLOAT32, "/* f */").body
+    assert " ? " in body and "!" not in body and "0.0e+00f" not in body, body
+    plain = emit_function(f, "f", PLAIN_FLOAT, "/* f */").body
+    assert plain.count(" ? ") == 2 and "!" in plain  # what fusion removes
+    lib = _compile(tmp_path, "tiny", [body.replace("int f(", "int fused(", 1), plain.replace("int f(", "int plain(", 1)])
+    for xv, yv in [(1.0, 2.0), (2.0, 1.0), (3.0, 3.0), (-0.0, 0.0)]:
+        outs = []
+        for fn in (lib.fused, lib.plain):
+            inp, out = (ctypes.c_float * 2)(xv, yv), (ctypes.c_float * 1)()
+            fn(inp, out)
+            outs.append(out[0])
+        assert outs[0] == outs[1] == (xv * yv if xv < yv else xv - yv)
+
+
+def test_fused_emission_gives_the_same_numbers(model, specs, tmp_path):
+    rng = np.random.default_rng(7)
+    embedded = [s for s in specs.values() if not s.host_only]
+    bodies, names = [], []
+    for spec in embedded:
+        f = spec.casadi_function()
+        bodies.append(emit_function(f, f"plain_{spec.name}", PLAIN_FLOAT, "/* plain */").body)
+        bodies.append(emit_function(f, f"fused_{spec.name}", FLOAT32, "/* fused */").body)
+        names.append(spec.name)
+    lib = _compile(tmp_path, model.name, bodies)
+    compared = 0
+    for spec in embedded:
+        n_in = sum(p.size for p in spec.inputs)
+        n_out = sum(p.size for p in spec.outputs)
+        points = sample(spec, model, 400, rng)
+        plain, fused = getattr(lib, f"plain_{spec.name}"), getattr(lib, f"fused_{spec.name}")
+        for k in range(400):
+            x = np.concatenate([np.atleast_1d(points[p.name][k]) for p in spec.inputs]).astype(np.float32)
+            if k % 10 == 0:
+                x[rng.integers(n_in)] = 0.0  # zeros: where selects and signed zeros matter
+            ys = []
+            for fn in (plain, fused):
+                out = np.zeros(n_out, dtype=np.float32)
+                fn(x.ctypes.data_as(ctypes.c_void_p), out.ctypes.data_as(ctypes.c_void_p))
+                ys.append(out)
+            same = (ys[0] == ys[1]) | (np.isnan(ys[0]) & np.isnan(ys[1]))
+            assert same.all(), (spec.name, k, x, ys)
+            compared += n_out
+    assert compared > 1000
+
+
+def test_fusion_shrinks_the_controller(specs):
+    if "controller_step" not in specs:
+        pytest.skip("no controller_step in this model")
+    f = specs["controller_step"].casadi_function()
+    plain = emit_function(f, "c", PLAIN_FLOAT, "").body
+    fused = emit_function(f, "c", FLOAT32, "").body
+    # most selects against zero were halves of an if_else; the rest are if_else(c, a, 0)
+    assert fused.count(": 0.0e+00f)") < plain.count(": 0.0e+00f)") / 2
+    assert fused.count("(!w") < plain.count("(!w") / 2  # the negated conditions go with them
