@@ -102,24 +102,32 @@ def log_excess(eps):
 # ---------------------------------------------------------------------------------------------
 # one chamber against ambient  [§4.1, §4.3]
 
+def relative_excess(value, reference):
+    """``(value - reference)/reference`` as one subtraction, then one scaling: exactly 0 at the
+    reference and accurate near it. (Sympy would distribute the scaling into
+    ``value/reference - 1``, which rounds before it subtracts.)"""
+    return sp.Mul(value - reference, 1 / reference, evaluate=False)
+
 def chamber_work(P, V, process: str, gas: Gas):
     """``W_act = m W_m(P, Po) = P V h_n(pi^(1/n) - 1)``, ``pi = P/Po`` [S 3.39 adiabatic; R isothermal].
 
     ``pi^(1/n) = V_o/V``: the volume the same mass fills at ``Po`` on its process curve.
     """
+    pi_excess = relative_excess(P, gas.Po)
     if process == "isothermal":
-        z = (P - gas.Po) / gas.Po
+        z = pi_excess
     else:
-        z = expm1(sp.log(P / gas.Po) / polytropic_index(process, gas))
+        z = expm1(log1p(pi_excess) / polytropic_index(process, gas))
     return P * V * work_shape(z, polytropic_index(process, gas))
 
 
 def chamber_effort(P, process: str, gas: Gas):
     """Fluid-port effort ``Phi = R To ln(P/Po)`` (isothermal) or ``Cp (T - To)`` (adiabatic) [S 3.58, 3.67, 3.71-3.72]."""
+    log_pi = log1p(relative_excess(P, gas.Po))
     if process == "isothermal":
-        return gas.R * gas.To * sp.log(P / gas.Po)
+        return gas.R * gas.To * log_pi
     polytropic_index(process, gas)
-    return gas.Cp * gas.To * expm1(sp.log(P / gas.Po) * (gas.gamma - 1) / gas.gamma)
+    return gas.Cp * gas.To * expm1(log_pi * (gas.gamma - 1) / gas.gamma)
 
 
 def chamber_exergy(P, T, V, gas: Gas):
@@ -128,15 +136,17 @@ def chamber_exergy(P, T, V, gas: Gas):
     Equal to §4.3's ``m [Cv (T - To) + Po (R T/P - R To/Po) - To (Cp ln(T/To) - R ln(P/Po))]``;
     both terms are >= 0, so ``X >= 0`` with equality only at ``(Po, To)``.
     """
-    theta_excess = (T - gas.To) / gas.To
-    ratio_excess = (T * gas.Po - gas.To * P) / (gas.To * P)
+    theta_excess = relative_excess(T, gas.To)
+    pi_excess = relative_excess(P, gas.Po)
+    ratio_excess = (theta_excess - pi_excess) / (1 + pi_excess)  # T Po/(To P) - 1
     theta = T / gas.To
     return P * V / theta * (log_excess(theta_excess) / (gas.gamma - 1) + log_excess(ratio_excess))
 
 
 def flow_exergy(P, T, gas: Gas):
     """``psi = Cp (T - To) - To (Cp ln(T/To) - R ln(P/Po)) = Cp To phi(T/To) + R To ln(P/Po)`` [§4.3; R]."""
-    return gas.Cp * gas.To * log_excess((T - gas.To) / gas.To) + gas.R * gas.To * sp.log(P / gas.Po)
+    return (gas.Cp * gas.To * log_excess(relative_excess(T, gas.To))
+            + gas.R * gas.To * log1p(relative_excess(P, gas.Po)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -184,8 +194,8 @@ def actuator_exergy_terms(staged, T1, T2, cyl: Cylinder, gas: Gas):
     """
     x, P1o, P2o = staged.x, staged.P1, staged.P2
     delta, z1, z2 = staged.ratios(gas.Po * cyl.Ap)
-    thermal = (P1o * cyl.A1 * (cyl.L1o + x) * log_excess((T1 - gas.To) / gas.To)
-               + P2o * cyl.A2 * (cyl.L2o - x) * log_excess((T2 - gas.To) / gas.To)) / (gas.gamma - 1)
+    thermal = (P1o * cyl.A1 * (cyl.L1o + x) * log_excess(relative_excess(T1, gas.To))
+               + P2o * cyl.A2 * (cyl.L2o - x) * log_excess(relative_excess(T2, gas.To))) / (gas.gamma - 1)
     work = (P1o * cyl.A1 * (cyl.L1o + x) * work_shape(z1, 1) + P2o * cyl.A2 * (cyl.L2o - x) * work_shape(z2, 1))
     return thermal + work, delta
 

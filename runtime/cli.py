@@ -4,6 +4,7 @@
     pneupass check-generated [MODEL ...]        fail, naming files, if generated/ is stale
     pneupass list [MODEL]                       models and their functions with signatures
     pneupass eval MODEL FUNCTION name=value ... evaluate the generated C; one JSON object on stdout
+    pneupass check [MODEL ...]                  THEORY §11 obligations 2-5 on the generated C; table, exit 1 on failure
     pneupass firmware MODEL [FUNCTION ...]      run the float32 C on QEMU's Cortex-M4F; one JSON report
     pneupass bench [--quick]                    benchmark table; writes bench/results.json (bench/run.py)
     pneupass simulate SCENARIO [--plot F] [--csv F] [--npz F]   closed loop on the truth plant; one JSON object
@@ -202,6 +203,16 @@ def _cmd_bench(args) -> int:
     return bench_main(argv)
 
 
+def _cmd_check(args) -> int:
+    from .check import run
+
+    available = _available_models()
+    unknown = [m for m in args.models if m not in available]
+    if unknown:
+        return _fail(f"unknown model '{unknown[0]}'; generated models are: {', '.join(available)}")
+    return run(args.models or available)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pneupass", description="Passive pneumatic controllers: derive, generate C, run.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -220,6 +231,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("function")
     e.add_argument("assignments", nargs="*", metavar="name=value")
     e.set_defaults(run=_cmd_eval)
+    ck = sub.add_parser("check", help="prove THEORY §11 obligations 2-5 on the generated C; table, exit 1 on failure")
+    ck.add_argument("models", nargs="*", help="model names (default: every generated model)")
+    ck.set_defaults(run=_cmd_check)
     sim = sub.add_parser("simulate", help="run a scenario on the truth plant; prints its metrics as one JSON object")
     sim.add_argument("scenario", help="a scenario file, or the name of one in scenarios/")
     sim.add_argument("--plot", metavar="FILE", help="write the figures (PNG) to FILE")
