@@ -12,8 +12,9 @@ no double-precision routine (checked with ``nm -u`` in tests/test_codegen.py); C
 generator with ``casadi_real=float`` would still call ``pow``/``sqrt`` in double.
 
 The float flavour (the one firmware runs) is emitted in single assignment with CasADi's
-``if_else`` as one select (:func:`emit_function_fused`): same values, 17-30 % less code and
-instructions on a Cortex-M4F (docs/embedding.md). The double flavour keeps the plain form.
+``if_else`` as one select (:func:`emit_function_fused`): same values, and for the controller
+step on a Cortex-M4F 17-27 % fewer instructions and 27-29 % less code (docs/embedding.md).
+The double flavour keeps the plain form.
 """
 from __future__ import annotations
 

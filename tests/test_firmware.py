@@ -267,3 +267,20 @@ def test_timer_interrupt_example_runs_the_controller_at_1khz(tmp_path):
     assert "impure_data" not in [line.split()[-1] for line in
                                  subprocess.run(["arm-none-eabi-nm", str(elf)], capture_output=True,
                                                 text=True).stdout.splitlines()]
+
+
+def test_math_header_changes_no_result(tmp_path):
+    """firmware/pneupass_math.h swaps libm wrappers for their kernels: every output bit must stay."""
+    _require_toolchain()
+    outputs = {}
+    for header in (True, False):
+        b = fw.build("hpa_adb", ["valve_flow", "chamber_energy", "controller_step"], tmp_path / str(header),
+                     n_vectors=64, math_header=header)
+        code, text = fw.run_qemu(b.elf, timeout=60)
+        run = fw.parse_harness(text)
+        assert code == 0
+        outputs[header] = {n: np.array(c.outputs, dtype=np.float32) for n, c in run.cases.items()}
+        symbols = fw.undefined_symbols(b.object_file)
+        assert ("expf" in symbols) != header and ("__ieee754_expf" in symbols) == header
+    for name in outputs[True]:
+        assert np.array_equal(outputs[True][name].view(np.uint32), outputs[False][name].view(np.uint32)), name

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     3f1047fa48513a4c155343702a32ebe72350045052360dc0ac594bae32928daf
- * generator hash: a0357d1f7c6372d5e37d1c17a67a33e4023f6476b03ffb761c4e4f640c12024c
+ * generator hash: e86b99016d5958298494e0956a45ae0e3f5243e63fee1f23f63e11b4ae68c9e9
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
