@@ -153,11 +153,12 @@ def storage_nonnegative(ctx: Context) -> Outcome:
     """
     c = ctx.c
     worst, bad = 0.0, []
-    P = np.geomspace(1e3, 1.2 * ctx.Ps, 61)
+    near = ctx.Po * (1 + np.array([-1e-3, -1e-6, 0.0, 1e-9, 1e-6, 1e-3]))  # the reference and next to it
+    P = np.sort(np.concatenate([np.geomspace(1e3, 1.2 * ctx.Ps, 61), near]))
     V = np.geomspace(1e-6, 2e-4, 9)
     PP, VV = (v.ravel() for v in np.meshgrid(P, V, indexing="ij"))
     W = c.chamber_energy.evaluate_many(P=PP, V=VV)["W"]
-    T = np.linspace(200.0, 450.0, 26)
+    T = np.sort(np.concatenate([np.linspace(200.0, 450.0, 26), ctx.To * (1 + np.array([-1e-6, 0.0, 1e-9]))]))
     PE, TE, VE = (v.ravel() for v in np.meshgrid(P, T, V, indexing="ij"))
     X = c.chamber_exergy.evaluate_many(P=PE, T=TE, V=VE)["X"]
     grid = envelope_grid(ctx, 21, 21)

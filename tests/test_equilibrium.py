@@ -1,0 +1,101 @@
+"""The equilibrium / virtual-position root of derive/equilibrium.py [THEORY §4.2, §5, §6.2; R].
+
+- the generated C's ``xbar`` and ``x_d`` equal the bisection root of the printed force balance to
+  ADIABATIC_TOLERANCE on a dense grid of the envelope (1 kPa..Ps in each chamber, the whole stroke
+  with both ends, forces +-1.25 Ps A1), for both models;
+- ADIABATIC_ITERATIONS is needed: one Newton step fewer misses the tolerance on the same envelope;
+- the isothermal closed form, on both of its branches (``B < 0`` occurs in the envelope), and at
+  ``G = 0`` (a through rod, or ``Fad = -Po Ap``).
+"""
+import casadi as ca
+import mpmath
+import numpy as np
+import pytest
+import sympy as sp
+
+from derive.actuator import Cylinder
+from derive.equilibrium import (ADIABATIC_ITERATIONS, ADIABATIC_TOLERANCE, equilibrium_offset,
+                                isothermal_offset)
+from derive.gas import Gas
+from derive.modelfile import load_model
+from runtime import obligations as ob
+from conftest import ROOT
+
+
+def test_generated_root_is_within_tolerance_on_the_envelope(model_name):
+    outcome = ob.equilibrium_root(ob.context(model_name))
+    assert outcome.passed, outcome
+
+
+def _offset_function(process, iterations):
+    model = load_model(ROOT / "models" / "hpa_adb.toml")
+    cyl, gas = Cylinder.from_model(model), Gas.from_model(model)
+    x, P1, P2, G = (ca.SX.sym(n) for n in ("x", "P1", "P2", "G"))
+    delta = equilibrium_offset(x, P1, P2, G, cyl, process, gas, iterations=iterations)
+    return ca.Function("delta", [x, P1, P2, G], [delta])
+
+
+def _envelope_errors(iterations):
+    ctx = ob.context("hpa_adb")
+    g = ob.envelope_grid(ctx, 25, 21, forces=13)
+    G = ctx.Po * ctx.Ap + g["Fad"]
+    f = _offset_function("adiabatic", iterations).map(g["x"].size)
+    delta = np.asarray(f(g["x"], g["P1"], g["P2"], G)).ravel()
+    root = ob.force_balance_root(ctx, g["x"], g["P1"], g["P2"], G)
+    return np.abs(g["x"] + delta - root)
+
+
+def test_the_iteration_count_is_needed_and_enough():
+    assert np.max(_envelope_errors(ADIABATIC_ITERATIONS)) <= ADIABATIC_TOLERANCE
+    assert np.max(_envelope_errors(ADIABATIC_ITERATIONS - 1)) > ADIABATIC_TOLERANCE
+
+
+def test_adiabatic_newton_is_finite_with_finite_gradient_at_the_stroke_ends():
+    f = _offset_function("adiabatic", ADIABATIC_ITERATIONS)
+    x, P1, P2, G = (ca.SX.sym(n) for n in ("x", "P1", "P2", "G"))
+    J = ca.Function("J", [x, P1, P2, G], [ca.jacobian(f(x, P1, P2, G), ca.vertcat(x, P1, P2, G))])
+    for args in ((0.0, 1e3, 6e5, 11.0), (0.1, 6e5, 1e3, 11.0), (0.1, 1e3, 1e3, 600.0), (0.0, 6e5, 6e5, -600.0)):
+        assert np.isfinite(float(f(*args))) and np.all(np.isfinite(np.array(J(*args))))
+
+
+def _iso_root_mp(a, b, G, y1, y2):
+    """The root of a y1/(y1 + d) - b y2/(y2 - d) = G by 50-digit bisection."""
+    with mpmath.workdps(50):
+        a, b, G, y1, y2 = (mpmath.mpf(float(v)) for v in (a, b, G, y1, y2))
+        f = lambda d: a * y1 / (y1 + d) - b * y2 / (y2 - d) - G
+        lo, hi = -y1, y2
+        for _ in range(200):
+            mid = (lo + hi) / 2
+            lo, hi = (mid, hi) if f(mid) > 0 else (lo, mid)
+        return float((lo + hi) / 2)
+
+
+@pytest.mark.parametrize("a, b, G, y1, y2, branch", [
+    (300.0, 100.0, 11.5, 0.05, 0.066, "B>0"),
+    (0.8, 400.0, 11.5, 0.108, 0.008, "B>0"),  # chamber 1 near vacuum, compressed
+    (0.8, 0.7, 400.0, 0.108, 0.008, "B<0"),  # near vacuum against a large force: B < 0
+    (0.5, 0.9, -450.0, 0.008, 0.108, "B<0"),
+    (200.0, 150.0, 0.0, 0.04, 0.07, "G=0"),  # through rod / Fad = -Po Ap: linear equation
+    (200.0, 150.0, 50.0, 0.04, 0.07, "e=0"),  # already balanced: delta = 0 exactly
+])
+def test_isothermal_root_on_both_branches(a, b, G, y1, y2, branch):
+    d, e = sp.symbols("d e")
+    expr = isothermal_offset(*(sp.Float(v, 30) for v in (a, b, G, y1, y2)))
+    B = G * (y2 - y1) + a * y1 + b * y2
+    assert (B < 0) == (branch == "B<0")
+    got = float(expr)
+    want = _iso_root_mp(a, b, G, y1, y2) if branch != "e=0" else 0.0
+    assert got == pytest.approx(want, rel=1e-14, abs=1e-18)
+
+
+def test_isothermal_root_in_double_on_the_b_negative_branch():
+    """The emitted double root where B < 0: B + sqrt(D) would cancel; the rewritten branch does not."""
+    x, P1, P2, G = (ca.SX.sym(n) for n in ("x", "P1", "P2", "G"))
+    f = _offset_function("isothermal", 0)
+    ctx = ob.context("hpa_iso")
+    # x at the far end, chamber 1 near vacuum, a large desired force: B < 0
+    for xv, p1, p2, g in ((0.1, 1e3, 900.0, 400.0), (0.1, 2e3, 1e3, 300.0), (0.0, 1e3, 1e3, -450.0)):
+        y1, y2 = ctx.L1o + xv, ctx.L2o - xv
+        a, b = p1 * ctx.A1, p2 * ctx.A2
+        assert g * (y2 - y1) + a * y1 + b * y2 < 0
+        assert float(f(xv, p1, p2, g)) == pytest.approx(_iso_root_mp(a, b, g, y1, y2), rel=1e-13)
