@@ -5,8 +5,10 @@
 Steps (each a function below):
 
 1. **Golden vectors** (:func:`golden_inputs`, :func:`golden_case`): inputs over the operating
-   envelope :data:`ENVELOPE`, rounded to float32, evaluated by the *host double build*
-   (``runtime.load(model, "double")``) and written as a C array file in the build folder.
+   envelope :data:`ENVELOPE`, or for the controller (vector ports) the inputs it saw in the
+   model's closed-loop scenarios (:func:`closed_loop_log`), rounded to float32, evaluated by the
+   *host double build* (``runtime.load(model, "double")``) and written as a C array file in the
+   build folder.
 2. **Build** (:func:`build`): the generated ``<model>_f32.c`` is compiled on its own with the
    Cortex-M4F flags :data:`TARGET_FLAGS` + :data:`OBJECT_FLAGS` (``-fstack-usage`` gives each
    function's frame, ``arm-none-eabi-size -A`` its text, ``arm-none-eabi-nm -u`` the symbols it
@@ -27,8 +29,8 @@ arithmetic, not the rounding of the inputs. ``res_kj`` is the output's resolutio
 inputs: how far the exact (double) output moves when each input steps to its neighbouring float32
 value (``step_i``, the float32 spacing at input ``i``), summed over the inputs. Divided by the
 float32 spacing at 1 it is ``m_kj ~ sum_i |x_i df_j/dx_i|``: the magnitude of the terms the output is
-made of. Where the output is well conditioned ``m <= |ref|`` and ``err`` is the plain relative
-error. Where it passes through zero or is a small difference of large terms (a force at balanced
+made of. Where the output is well conditioned ``m`` is ``|ref|`` times its condition number
+(of order 1) and ``err`` is about the plain relative error. Where it passes through zero or is a small difference of large terms (a force at balanced
 pressures, a valve command near zero, a Newton offset near its reference) no float32 evaluation
 can be relatively accurate, and the error is relative to ``m`` instead (componentwise relative
 error against the condition magnitude). Each function's report also gives
@@ -38,7 +40,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
 import shutil
 import subprocess
@@ -736,6 +737,7 @@ def firmware_report(model: str, functions: list[str] | None = None, folder: Path
         "target": {"cpu": "cortex-m4f", "flags": [*TARGET_FLAGS, optimisation, *OBJECT_FLAGS],
                    "math_header": math_header, "qemu": f"{QEMU_MACHINE} -icount shift=0",
                    "instructions_per_systick_tick": ipt},
+        "envelope": {**ENVELOPE, "controller": "closed loops of the model's scenarios (runtime.simulate)"},
         "error_measure": "max |y - ref| / max(|ref|, res / 2^-23); ref = host double build at the float32 "
                          "inputs, res = its change when each input steps to a neighbouring float32 value",
     }
