@@ -11,10 +11,10 @@ the outputs (column-major), with offsets given as macros in the header. The floa
 no double-precision routine (checked with ``nm -u`` in tests/test_codegen.py); CasADi's own
 generator with ``casadi_real=float`` would still call ``pow``/``sqrt`` in double.
 
-The float flavour (the one firmware runs) is emitted in single assignment with CasADi's
-``if_else`` as one select (:func:`emit_function_fused`): same values, and for the controller
-step on a Cortex-M4F 17-27 % fewer instructions and 27-29 % less code (docs/embedding.md).
-The double flavour keeps the plain form.
+Both flavours are emitted in single assignment with CasADi's ``if_else`` as one select
+(:func:`emit_function_fused`): same values, and for the controller step on a Cortex-M4F 17-27 %
+fewer instructions and 27-29 % less code (docs/embedding.md); on x86-64 the double adiabatic
+controller step takes 11 % fewer instructions, 6312 -> 5604 under callgrind (docs/performance.md).
 """
 from __future__ import annotations
 
@@ -47,7 +47,7 @@ class Flavour:
         return name if self.real == "double" else name + "f"
 
 
-DOUBLE = Flavour("", "double")
+DOUBLE = Flavour("", "double", fused_selects=True)
 FLOAT32 = Flavour("_f32", "float", fused_selects=True)
 FLAVOURS = (DOUBLE, FLOAT32)
 
