@@ -77,10 +77,14 @@ class Settings:
     n_vector: int  # points per call of the vectorised methods
     callgrind_calls: int
     every_function: bool  # also the manifest's functions beyond REQUIRED
+    loop_runs: int  # simulate() calls per scenario and loop kind; the fastest counts (the machine is shared)
+    python_loop: bool  # also time simulate's Python loop (runtime.simulate.C_LOOP = False) for comparison
 
 
-FULL = Settings(rounds=15, block_s=0.01, n_points=256, n_vector=10000, callgrind_calls=2000, every_function=True)
-QUICK = Settings(rounds=7, block_s=0.003, n_points=32, n_vector=1000, callgrind_calls=200, every_function=False)
+FULL = Settings(rounds=15, block_s=0.01, n_points=256, n_vector=10000, callgrind_calls=2000, every_function=True,
+                loop_runs=7, python_loop=True)
+QUICK = Settings(rounds=5, block_s=0.003, n_points=32, n_vector=500, callgrind_calls=100, every_function=False,
+                 loop_runs=3, python_loop=False)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -393,7 +397,7 @@ def count_instructions(compiled_model, benches: list[FunctionBench], calls: int)
 DEFAULT_SCENARIOS = ("hpa_iso_free", "hpa_adb_free")  # the free-motion scenario of each model; first = default
 
 
-def bench_loop(functions: dict, generated_dir: Path, models: list[str], log=sys.stderr) -> dict:
+def bench_loop(functions: dict, generated_dir: Path, models: list[str], settings: Settings, log=sys.stderr) -> dict:
     """Real-time factor and Python overhead per control step of the default closed-loop scenarios.
 
     ``realtime_factor``: simulated time over the wall time of the whole ``simulate()`` call (model
@@ -428,13 +432,9 @@ def bench_loop(functions: dict, generated_dir: Path, models: list[str], log=sys.
             scenario = load_scenario(name, generated_dir=generated_dir)
             load(model_name, generated_dir=generated_dir)  # compiled before the clock starts
             simulate(scenario, progress=False, generated_dir=generated_dir)  # warm-up
-            best = None
-            for _ in range(3):
-                t0 = time.perf_counter()
-                result = simulate(scenario, progress=False, generated_dir=generated_dir)
-                total = time.perf_counter() - t0
-                if best is None or total < best[0]:
-                    best = (total, result)
+            best = _fastest_simulation(simulate, scenario, generated_dir, settings.loop_runs)
+            python_loop = (_fastest_simulation(simulate, scenario, generated_dir, settings.loop_runs, c_loop=False)
+                           if settings.python_loop else None)
         except Exception as exc:  # noqa: BLE001 - the loop is someone else's moving target: report, go on
             scenarios[name] = {"status": f"simulate failed: {type(exc).__name__}: {str(exc)[:300]}"}
             print(f"bench: loop {name}: {scenarios[name]['status']}", file=log)
@@ -449,10 +449,15 @@ def bench_loop(functions: dict, generated_dir: Path, models: list[str], log=sys.
             "loop_realtime_factor": metrics["realtime_factor"], "plant_calls_per_step": calls,
             "wall_us_per_step": 1e6 * metrics["wall_seconds"] / steps, "nan_count": metrics.get("nan_count"),
         }
+        if python_loop is not None:
+            row["python_loop_wall_us_per_step"] = 1e6 * python_loop[1].metrics["wall_seconds"] / steps
+            row["python_loop_realtime_factor"] = metrics["duration"] / python_loop[0]
         if ctrl.get("status") == "ok" and plant.get("status") == "ok":
             c_us = (ctrl["c_ns"] + calls * plant["c_ns"]) / 1000.0
             row["c_us_per_step"] = c_us
             row["overhead_us_per_step"] = row["wall_us_per_step"] - c_us
+            if python_loop is not None:
+                row["python_loop_overhead_us_per_step"] = row["python_loop_wall_us_per_step"] - c_us
         else:
             row["overhead_us_per_step"] = None
             row["status"] = "controller_step or plant_step not benchmarked: no C time to subtract"
@@ -466,6 +471,30 @@ def bench_loop(functions: dict, generated_dir: Path, models: list[str], log=sys.
     default = measured[0]
     return {"overhead_us_per_step": default["overhead_us_per_step"], "realtime_factor": default["realtime_factor"],
             "default_scenario": default["scenario"], "scenarios": scenarios}
+
+
+def _fastest_simulation(simulate, scenario, generated_dir: Path, runs: int, c_loop: bool | None = None):
+    """``(seconds, result)`` of the fastest of ``runs`` ``simulate()`` calls; ``c_loop=False``
+    runs the steps in Python (``runtime.simulate.C_LOOP``); None if simulate has no such switch."""
+    import runtime.simulate as sim
+
+    if c_loop is not None and not hasattr(sim, "C_LOOP"):
+        return None
+    saved = getattr(sim, "C_LOOP", None)
+    try:
+        if c_loop is not None:
+            sim.C_LOOP = c_loop
+        best = None
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            result = simulate(scenario, progress=False, generated_dir=generated_dir)
+            total = time.perf_counter() - t0
+            if best is None or total < best[0]:
+                best = (total, result)
+        return best
+    finally:
+        if saved is not None:
+            sim.C_LOOP = saved
 
 
 def bench_generate(models: list[str] | None = None) -> dict:
@@ -553,12 +582,15 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
     harness = _harness_library()
     rng = np.random.default_rng(20140501)
     results["machine"]["generated_dir"] = str(generated_dir)
+    phases: dict[str, float] = {}
     for model_name in models or _model_names(generated_dir):
         model = load_model(MODELS_DIR / f"{model_name}.toml")
         compiled = load(model_name, generated_dir=generated_dir)
         current = is_current(model, generated_dir / model_name)
         results["machine"].setdefault("design_process", {})[model_name] = compiled.manifest["design_process"]
+        t0 = time.perf_counter()
         specs = {s.name: s for s in functions_for(model)}
+        phases[f"{model_name}_derive_s"] = time.perf_counter() - t0
         generated = list(compiled.functions)
         names = list(only) if only else list(REQUIRED) + [
             n for n in generated if n not in REQUIRED and (settings.every_function or n in LOOP_FUNCTIONS)]
@@ -575,9 +607,12 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
             print(f"bench: {key} ...", file=log, flush=True)
             light = quick and name not in REQUIRED and not only  # loop functions: C time only in --quick
             methods = ("c", "runtime") if light else METHODS
+            t0 = time.perf_counter()
             b = FunctionBench(compiled, model, specs[name], settings, harness, rng, methods)
             agreement, nonfinite = b.agreement()
+            t1 = time.perf_counter()
             figures, ratios, spread = time_methods(b, settings)
+            phases[f"{key}_setup_s"], phases[f"{key}_timing_s"] = t1 - t0, time.perf_counter() - t1
             info = compiled.functions[name].info
             results["functions"][key] = {
                 "status": "ok",
@@ -595,14 +630,22 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
                 **({"not_measured": "CasADi VM and lambdify skipped in --quick (loop function)"} if light else {}),
             }
             benches.append(b)
+        t0 = time.perf_counter()
         counts = count_instructions(compiled, benches, settings.callgrind_calls)
+        phases[f"{model_name}_callgrind_s"] = time.perf_counter() - t0
         for b in benches:
             results["functions"][f"{model_name}/{b.name}"]["c_instructions"] = counts.get(b.name)
     model_names = models or _model_names(generated_dir)
-    results["loop"] = (bench_loop(results["functions"], generated_dir, model_names, log) if with_loop
+    phases["functions_s"] = time.perf_counter() - t_start
+    t0 = time.perf_counter()
+    results["loop"] = (bench_loop(results["functions"], generated_dir, model_names, settings, log) if with_loop
                        else {"status": "skipped"})
+    phases["loop_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     results["generate"] = bench_generate(None if models is None else list(models)) if with_generate else {
         "status": "skipped"}
+    phases["generate_s"] = time.perf_counter() - t0
+    results["machine"]["phases"] = phases
     results["machine"]["load_average_end"] = list(os.getloadavg())
     results["machine"]["bench_wall_s"] = time.perf_counter() - t_start
     results["targets"] = check_targets(results)
@@ -682,9 +725,18 @@ def format_table(results: dict) -> str:
         lines.append("  ".join([f"{key:<34}"] + [f"{_fmt(v):>{w}}" for v, (_, w) in zip(vals, cols[1:])]))
     loop, gen = results.get("loop", {}), results.get("generate", {})
     lines.append("")
-    lines.append(f"loop: overhead {_fmt(loop.get('overhead_us_per_step'))} us/step, "
+    lines.append(f"loop ({loop.get('default_scenario', 'default scenario')}): overhead "
+                 f"{_fmt(loop.get('overhead_us_per_step'))} us/step above the C calls, "
                  f"real-time factor {_fmt(loop.get('realtime_factor'))}"
                  + (f"  ({loop['status']})" if loop.get("status") else ""))
+    for name, row in loop.get("scenarios", {}).items():
+        if "wall_us_per_step" not in row:
+            lines.append(f"  {name}: {row.get('status')}")
+            continue
+        lines.append(f"  {name}: {_fmt(row['wall_us_per_step'])} us/step (C calls {_fmt(row.get('c_us_per_step'))}), "
+                     f"{_fmt(row['realtime_factor'])}x real time (loop alone {_fmt(row['loop_realtime_factor'])}x)"
+                     + (f"; steps in Python: {_fmt(row['python_loop_wall_us_per_step'])} us/step, "
+                        f"{_fmt(row['python_loop_realtime_factor'])}x" if "python_loop_wall_us_per_step" in row else ""))
     lines.append(f"generate: full {_fmt(gen.get('full_s'))} s, no change {_fmt(gen.get('nochange_s'))} s"
                  + (f" (python + import derive.generate alone {_fmt(gen.get('import_s'))} s)" if "import_s" in gen else "")
                  + (f"  ({gen['status']})" if gen.get("status") else ""))
