@@ -42,6 +42,7 @@ import sys
 import tempfile
 import time
 from dataclasses import dataclass
+from itertools import cycle, islice
 from pathlib import Path
 
 import numpy as np
@@ -110,6 +111,11 @@ def _flat_symbols(spec) -> list:
     return out
 
 
+def vector_points(n_vector: int, n_instructions: int) -> int:
+    """Points per vectorised call: ``n_vector``, fewer for functions of more than 2000 SX instructions."""
+    return int(max(256, min(n_vector, n_vector * 2000 // max(n_instructions, 1))))
+
+
 def lambdify_spec(spec):
     """``sympy.lambdify`` (NumPy, cse) of the spec's own sympy expressions: flat inputs -> list of flat outputs."""
     import sympy as sp
@@ -154,7 +160,9 @@ class FunctionBench:
         self.cfunction = compiled_model[spec.name]
         info = self.cfunction.info
         self.n_in, self.n_out = info["n_in"], info["n_out"]
-        P, N = settings.n_points, settings.n_vector
+        # vectorised calls of large functions (the plant's 20 unrolled sub-steps) on fewer points
+        P, N = settings.n_points, vector_points(settings.n_vector, spec.casadi_function().n_instructions())
+        self.n_vector = N
         self.points = np.ascontiguousarray(operating_points(compiled_model, info, model, P, rng))
         self.vector_points = self.points[np.arange(N) % P]
         self.c_out = np.zeros((P, self.n_out))
@@ -201,7 +209,7 @@ class FunctionBench:
     def _lambdify_problem(self) -> str | None:
         """Why the lambdified function cannot stand for the C (None if it can)."""
         try:
-            vector = _stack(self.lambdified(*self.columns), self.settings.n_vector)
+            vector = _stack(self.lambdified(*self.columns), self.n_vector)
             scalar = np.array([[float(v) for v in self.lambdified(*r)] for r in self.scalar_rows[:4]])
         except Exception as exc:  # noqa: BLE001 - any failure of generated code is the finding
             return f"{type(exc).__name__}: {str(exc)[:200]}"
@@ -215,48 +223,46 @@ class FunctionBench:
                                                self.c_out.ctypes.data, self.n_out, len(self.points), reps)
         return ns, reps
 
+    # the scalar methods make `reps` calls, cycling over the points
     def runtime(self, reps: int) -> tuple[float, int]:
-        calls = [b.__call__ for b in self.bound]
+        calls = islice(cycle([b.__call__ for b in self.bound]), reps)
         t0 = time.perf_counter_ns()
-        for _ in range(reps):
-            for call in calls:
-                call()
-        return time.perf_counter_ns() - t0, reps * len(calls)
+        for call in calls:
+            call()
+        return time.perf_counter_ns() - t0, reps
 
     def casadi_vm_call(self, reps: int) -> tuple[float, int]:
-        f, args = self.casadi, self.vm_args
+        f, args = self.casadi, islice(cycle(self.vm_args), reps)
         t0 = time.perf_counter_ns()
-        for _ in range(reps):
-            for a in args:
-                f(*a)
-        return time.perf_counter_ns() - t0, reps * len(args)
+        for a in args:
+            f(*a)
+        return time.perf_counter_ns() - t0, reps
 
     def casadi_vm_map(self, reps: int) -> tuple[float, int]:
         F, args = self.vm_map, self.map_args
         t0 = time.perf_counter_ns()
         for _ in range(reps):
             F(*args)
-        return time.perf_counter_ns() - t0, reps * self.settings.n_vector
+        return time.perf_counter_ns() - t0, reps * self.n_vector
 
     def lambdify(self, reps: int) -> tuple[float, int]:
-        fn, rows = self.lambdified, self.scalar_rows
+        fn, rows = self.lambdified, islice(cycle(self.scalar_rows), reps)
         t0 = time.perf_counter_ns()
-        for _ in range(reps):
-            for r in rows:
-                fn(*r)
-        return time.perf_counter_ns() - t0, reps * len(rows)
+        for r in rows:
+            fn(*r)
+        return time.perf_counter_ns() - t0, reps
 
     def numpy_vector(self, reps: int) -> tuple[float, int]:
         fn, cols = self.lambdified, self.columns
         t0 = time.perf_counter_ns()
         for _ in range(reps):
             fn(*cols)
-        return time.perf_counter_ns() - t0, reps * self.settings.n_vector
+        return time.perf_counter_ns() - t0, reps * self.n_vector
 
     # ------------------------------------------------------------------------------------------
     def outputs(self) -> dict[str, np.ndarray]:
-        """Every method's outputs at the vector points, ``(N, n_out)``."""
-        N = self.settings.n_vector
+        """Every method's outputs at the vector points, ``(N, n_out)`` (scalar lambdify: the first 32)."""
+        N = self.n_vector
         out = {"c": self.c_vector_out}
         rt = np.zeros((len(self.points), self.n_out))
         for k, b in enumerate(self.bound):
@@ -272,15 +278,15 @@ class FunctionBench:
                        for a in self.vm_args])
         out["casadi_vm_call"] = vm[np.arange(N) % len(self.points)]
         out["numpy_vector"] = _stack(self.lambdified(*self.columns), N)
-        sc = np.array([[float(v) for v in self.lambdified(*r)] for r in self.scalar_rows])
-        out["lambdify"] = sc[np.arange(N) % len(self.points)]
+        # scalar lambdify of a large function takes tens of ms a call: compare the first 32 points
+        out["lambdify"] = np.array([[float(v) for v in self.lambdified(*r)] for r in self.scalar_rows[:32]])
         return out
 
     def agreement(self) -> tuple[dict[str, float], int]:
         """Largest difference of each method from the C, relative to the C output's scale; non-finite C points."""
         outs = self.outputs()
         c = outs.pop("c")
-        rel = {method: _relative_difference(values, c) for method, values in outs.items()}
+        rel = {method: _relative_difference(values, c[:len(values)]) for method, values in outs.items()}
         return rel, int(np.count_nonzero(~np.all(np.isfinite(c), axis=1)))
 
 
@@ -755,6 +761,41 @@ def format_table(results: dict) -> str:
     return "\n".join(lines)
 
 
+def format_markdown(results: dict) -> str:
+    """The results as the Markdown tables of docs/performance.md."""
+    head = ("| function | C ns | C instructions | runtime ns | VM call ns | VM map ns/point | lambdify ns "
+            "| NumPy ns/point | VM map / C | lambdify / C |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    rows = [head]
+    for key, r in results["functions"].items():
+        if r.get("status") != "ok":
+            rows.append(f"| {key} | {r.get('status')} | | | | | | | | |")
+            continue
+        vals = [r["c_ns"], r["c_instructions"], r["runtime_ns"], r["casadi_vm_call_ns"], r["casadi_vm_map_ns"],
+                r["lambdify_ns"], r["numpy_vector_ns"], r["ratios"].get("casadi_vm_map_over_c"),
+                r["ratios"].get("lambdify_over_c")]
+        rows.append(f"| {key} | " + " | ".join(_fmt(v) for v in vals) + " |")
+    loop = results.get("loop", {})
+    rows += ["", "| closed loop | us per step | C calls us | overhead us | x real time (simulate) | x real time "
+             "(loop) | steps in Python: us per step | x real time |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for name, row in loop.get("scenarios", {}).items():
+        if "wall_us_per_step" not in row:
+            rows.append(f"| {name} | {row.get('status')} | | | | | | |")
+            continue
+        rows.append(f"| {name} | " + " | ".join(_fmt(row.get(k)) for k in (
+            "wall_us_per_step", "c_us_per_step", "overhead_us_per_step", "realtime_factor", "loop_realtime_factor",
+            "python_loop_wall_us_per_step", "python_loop_realtime_factor")) + " |")
+    gen = results.get("generate", {})
+    rows += ["", "| generation | s |", "|---|---:|", f"| full, all models | {_fmt(gen.get('full_s'))} |",
+             f"| no change | {_fmt(gen.get('nochange_s'))} |",
+             f"| Python start + `import derive.generate` alone | {_fmt(gen.get('import_s'))} |"]
+    rows += ["", "| target | measured | limit | |", "|---|---:|---:|---|"]
+    for t in results.get("targets", []):
+        mark = {True: "met", False: "**missed**", None: "not measurable"}[t["met"]]
+        rel = ">=" if "at_least" in t else "<="
+        rows.append(f"| {t['target']} | {_fmt(t['measured'])} | {rel} {_fmt(t['limit'])} | {mark} |")
+    return "\n".join(rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     import argparse
 
@@ -764,7 +805,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--model", action="append", help="only this model (repeatable)")
     p.add_argument("--function", action="append", help="only this function (repeatable)")
     p.add_argument("--generated", help="generated folder to measure (default the checkout's generated/)")
+    p.add_argument("--markdown-from", metavar="RESULTS", help="print a results file as Markdown tables; run nothing")
     args = p.parse_args(argv)
+    if args.markdown_from:
+        print(format_markdown(json.loads(Path(args.markdown_from).read_text())))
+        return 0
     results = run(quick=args.quick, models=args.model, only=args.function, out=Path(args.out),
                   generated_dir=Path(args.generated) if args.generated else None)
     print(format_table(results))
