@@ -48,7 +48,8 @@ def test_safe_forms_are_accurate_in_double_everywhere_including_zero(n, name):
     ref = sp.lambdify([dv.z], dv.definitions(n)[name], modules=_MODULES)
     mpmath.mp.dps = 50
     for zz in np.concatenate([np.linspace(-0.95, 4, 397), [0.0, 1e-300, -1e-12, 1e-8, 0.00999, 0.01001]]):
-        got = float(f(zz))
+        with np.errstate(divide="ignore", invalid="ignore"):  # NumPy's select evaluates every branch
+            got = float(f(zz))
         if abs(zz) < 1e-20:  # the definition cancels completely: compare with its limit
             want = float(sp.limit(dv.definitions(n)[name], dv.z, 0))
         else:
