@@ -18,10 +18,14 @@ the quotients of derive/divided.py, ``N = k_d xv' + Fad' - lambda w_d`` and
 THEORY §11.6). The adiabatic design uses the equivalent model flow ``(Ts/T_i) Psi(Ps, P_i, Ts)``
 on the supply paths (§6.2).
 
-**Passivity** (§6.3): a flywheel ``E_f`` with the measured, telescoping update, the three-option
-bound on the lag-predicted mean valve opening, and anti-windup of the virtual state. Energy the
-tank drops at ``E_max`` and virtual kinetic energy removed by anti-windup are reported as
-``discarded``; the virtual port's supply ``rho f (xv_{k+1} - xv_k)`` as ``virtual_work``.
+**Passivity** (§6.3, with the corrections in docs/theory.md "Notes on the spec: the flywheel
+bound"): a flywheel ``E_f`` with the measured, telescoping update; a bound on the energy the valve
+commits for a command (the step plus the lag's tail, against the exact mid-step virtual exchange),
+first with ``beta = 1``, then ``beta = 0``, else the valve closes; and anti-windup of the virtual
+state (the spec's pull plus a hard limit on its lead). Energy the tank drops at ``E_max`` and
+virtual kinetic energy removed by anti-windup are reported as ``discarded``; the virtual port's
+supply ``rho f (xv_{k+1} - xv_k)`` as ``virtual_work``. tests/test_passivity.py proves ``g >= 0``
+over randomised runs and for loops made unstable on purpose.
 
 **Bad measurements** (NaN, Inf, pressure outside [1 kPa, 10 MPa], position more than 5 % of the
 stroke outside it, |x'| > 10 m/s, |Fh| > 10 kN) close the valve and set status bit 1; the state

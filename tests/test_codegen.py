@@ -4,7 +4,6 @@ import subprocess
 
 import casadi as ca
 import numpy as np
-import pytest
 
 from conftest import ROOT
 from envelope import sample

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     7123bd974fdadc2fc7fc44abc9899dd7d0e0be1beb0d5824ad87ce9c44d87cf0
- * generator hash: 621bce2c51d0209d73146a5ccf3a22c482e2431b7f891ccd5bf65598ef3b07ff
+ * generator hash: 1c996fbde8262aeef35a21e347e5ca570ef58f9717a42da54cc7b2502b64aa74
  * Arithmetic operations per function:
  *   plant_step                    19152
  *   plant_init                       69
