@@ -281,7 +281,7 @@ def _loop_c(controller, state0, pb, meas_idx, noise, quantised, env, calls, plan
 
 
 def _loop_python(controller, state0, pb, meas_idx, noise, quantised, env, calls, plant_log, ctrl_log, n):
-    p_in, p_out = pb.input, pb.output
+    p_out = pb.output
     p_state, p_env, p_u = pb.inputs["state"], pb.inputs["env"], pb.inputs["u_cmd"]
     p_next = pb.outputs["next_state"]
     y_off = pb.function.output_ports[[p.name for p in pb.function.output_ports].index("y")].offset

@@ -11,7 +11,6 @@ import casadi as ca
 import mpmath
 import numpy as np
 import pytest
-import sympy as sp
 
 from bench import run as bench_run
 from bench.points import sample

@@ -126,8 +126,6 @@ def test_quadrature_check_catches_a_wrong_error_energy(ctx):
 
 
 def test_symbolic_check_catches_a_wrong_work_shape(monkeypatch):
-    import sympy as sp
-
     from derive import energy
 
     monkeypatch.setattr(energy, "work_shape_closed", lambda z, n: n * z**2 / 2)
