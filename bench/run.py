@@ -752,6 +752,10 @@ def format_table(results: dict) -> str:
         mark = {True: "met", False: "MISSED", None: "not measurable yet"}[t["met"]]
         rel = ">=" if "at_least" in t else "<="
         lines.append(f"  {t['target']:<62} {_fmt(t['measured']):>9} {rel} {_fmt(t['limit']):<6} {mark}")
+    if any(t["met"] is False for t in results.get("targets", [])):
+        lines.append("  a missed target's measured cause and what would fix it: docs/performance.md, "
+                     "'Where the time goes' (the adiabatic controller_step is half libm: 69 calls, 40 in its "
+                     "two Newton roots)")
     m = results["machine"]
     lines.append("")
     lines.append(f"machine: {m['cpu']}, {m['cores']} cores, load {m['load_average_start'][0]:.2f} -> "
