@@ -119,6 +119,15 @@ def operation_count(f: ca.Function) -> dict[str, int]:
     return counts
 
 
+def _layout(f: ca.Function, flavour: Flavour):
+    """Offsets of the inputs in ``in`` and of the outputs in ``out``, and the flavour's C names."""
+    names = {m: flavour.math(m) for m in _MATH}
+    names["zero"] = flavour.literal(0.0)
+    names["one"] = flavour.literal(1.0)
+    return (_offsets([f.nnz_in(i) for i in range(f.n_in())]),
+            _offsets([f.nnz_out(i) for i in range(f.n_out())]), names)
+
+
 def _offsets(sizes: list[int]) -> list[int]:
     out, acc = [], 0
     for s in sizes:
@@ -170,11 +179,7 @@ def emit_function(f: ca.Function, c_name: str, flavour: Flavour, comment: str,
             raise ValueError(f"{f.name()}: output {f.name_out(i)} must be dense")
     if flavour.fused_selects:
         return emit_function_fused(f, c_name, flavour, comment, storage)
-    in_off = _offsets([f.nnz_in(i) for i in range(f.n_in())])
-    out_off = _offsets([f.nnz_out(i) for i in range(f.n_out())])
-    names = {m: flavour.math(m) for m in _MATH}
-    names["zero"] = flavour.literal(0.0)
-    names["one"] = flavour.literal(1.0)
+    in_off, out_off, names = _layout(f, flavour)
     real = flavour.real
     lines = []
     used: set[int] = set()
@@ -257,11 +262,7 @@ def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: 
     the same numbers as :func:`emit_function` gives, for every input
     (tests/test_firmware.py::test_fused_emission_gives_the_same_numbers).
     """
-    in_off = _offsets([f.nnz_in(i) for i in range(f.n_in())])
-    out_off = _offsets([f.nnz_out(i) for i in range(f.n_out())])
-    names = {m: flavour.math(m) for m in _MATH}
-    names["zero"] = flavour.literal(0.0)
-    names["one"] = flavour.literal(1.0)
+    in_off, out_off, names = _layout(f, flavour)
     real = flavour.real
     latest: dict[int, int] = {}  # CasADi work slot -> the value (instruction) it holds
     slots: set[int] = set()

@@ -152,6 +152,32 @@ def canonical_hash(data: dict[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def check_table(table: Any, fields: tuple[Field, ...], label: str, where: str, optional: tuple[str, ...] = (),
+                also_allowed: tuple[str, ...] = (), error: type[ModelError] = ModelError) -> dict[str, Any]:
+    """One table against its fields: converted values, or ``error`` naming file, key, value and range.
+
+    Keys in ``optional`` may be absent; keys in ``also_allowed`` are left for the caller to check."""
+    if not isinstance(table, dict):
+        raise error(f"{where}: [{label}] must be a table, got {table!r}")
+    allowed = {f.key for f in fields} | set(also_allowed)
+    extra = sorted(set(table) - allowed)
+    if extra:
+        raise error(f"{where}: unknown key {label}.{extra[0]}; allowed keys in [{label}]: "
+                    + ", ".join(sorted(allowed)))
+    values = {}
+    for f in fields:
+        key = f"{where}: {label}.{f.key}"
+        if f.key not in table:
+            if f.key in optional:
+                continue
+            raise error(f"{key} is missing ({f.doc}; allowed {f.describe_range()})")
+        try:
+            values[f.key] = f.check(table[f.key], key)
+        except ModelError as exc:
+            raise error(str(exc)) from None
+    return values
+
+
 def validate_tables(raw: dict[str, Any], schema: dict[str, tuple[Field, ...]], where: str,
                     optional_sections: tuple[str, ...] = ()) -> dict[str, dict[str, Any]]:
     """Check ``raw`` against ``schema``; return the converted sections or raise ModelError."""
@@ -166,20 +192,7 @@ def validate_tables(raw: dict[str, Any], schema: dict[str, tuple[Field, ...]], w
                 continue
             raise ModelError(f"{where}: missing section [{section}] with keys "
                              + ", ".join(f.key for f in fields))
-        table = raw[section]
-        if not isinstance(table, dict):
-            raise ModelError(f"{where}: [{section}] must be a table, got {table!r}")
-        names = {f.key for f in fields}
-        extra = sorted(set(table) - names)
-        if extra:
-            raise ModelError(f"{where}: unknown key {section}.{extra[0]}; allowed keys in [{section}]: "
-                             + ", ".join(sorted(names)))
-        values = {}
-        for f in fields:
-            key = f"{where}: {section}.{f.key}"
-            if f.key not in table:
-                raise ModelError(f"{key} is missing ({f.doc}; allowed {f.describe_range()})")
-            values[f.key] = f.check(table[f.key], key)
+        values = check_table(raw[section], fields, section, where)
         out[section] = values
     return out
 

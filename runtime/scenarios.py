@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from derive.modelfile import Field, ModelError, load_model, read_toml
+from derive.modelfile import Field, ModelError, check_table, load_model, read_toml
 
 from .paths import GENERATED_DIR, MODELS_DIR, SCENARIOS_DIR
 
@@ -249,28 +249,9 @@ def _toml_value(v) -> str:
 
 
 def _check_table(table: Any, section: str, where: str, optional: tuple[str, ...] = ()) -> dict[str, Any]:
-    fields = SCHEMA[section]
     label = "human.intent" if section == "intent" else section
-    if not isinstance(table, dict):
-        raise ScenarioError(f"{where}: [{label}] must be a table, got {table!r}")
-    names = [f.key for f in fields]
-    allowed = set(names) | ({"intent"} if section == "human" else set())
-    extra = sorted(set(table) - allowed)
-    if extra:
-        raise ScenarioError(f"{where}: unknown key {label}.{extra[0]}; allowed keys in [{label}]: "
-                            + ", ".join(sorted(allowed)))
-    out = {}
-    for f in fields:
-        key = f"{where}: {label}.{f.key}"
-        if f.key not in table:
-            if f.key in optional:
-                continue
-            raise ScenarioError(f"{key} is missing ({f.doc}; allowed {f.describe_range()})")
-        try:
-            out[f.key] = f.check(table[f.key], key)
-        except ModelError as exc:
-            raise ScenarioError(str(exc)) from None
-    return out
+    return check_table(table, SCHEMA[section], label, where, optional,
+                       also_allowed=("intent",) if section == "human" else (), error=ScenarioError)
 
 
 def _manifest(model: str, generated_dir: Path) -> dict:

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     3f1047fa48513a4c155343702a32ebe72350045052360dc0ac594bae32928daf
- * generator hash: 1c996fbde8262aeef35a21e347e5ca570ef58f9717a42da54cc7b2502b64aa74
+ * generator hash: f8c881807f9b0c33f85e6ad464506656ef1d1cb9b19a02ca7db0548adbdf5a9c
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
