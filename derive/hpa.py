@@ -55,12 +55,17 @@ from .translate import Translator
 MEASUREMENTS = ("x", "xdot", "P1", "P2", "Fh")
 STATE = ("xv", "xv_dot", "f", "f_dot", "E_f", "W_prev", "Fa_prev", "x_prev", "virtual_pending",
          "u_valve", "xdot_f")
+# How much more air power than its design flow the true valve may commit, per path, in the bound's
+# prediction: an effective-area (discharge-coefficient) uncertainty. At 1 or more every command
+# would look W-raising and the tank could never be recharged by exhausting (docs/theory.md "The
+# bound's flow margin": 2.0 closed the valve for 1,153 of 8,000 steps of a -1 m/s start and g < 0).
+FLOW_MARGIN = 0.25
 # THEORY §6.4 defaults (found by simulating this design on the §3.3 plant); rho = 3 in the middle of 2-5
 DEFAULT_GAINS = {
     "rho": 3.0, "Mv": 1.0, "KE": 30.0, "KP": 4500.0, "lam": 800.0,
     "E_min": 0.5, "E_max": 2.0, "E_f0": 1.0,
     "f_cutoff": 30.0, "v_tau": 0.001, "tau_v": 0.003, "tau_aw": 0.02, "dt": 0.001,
-    "aw_gap": 0.005, "aw_speed": 0.1,
+    "aw_gap": 0.005, "aw_speed": 0.1, "flow_margin": FLOW_MARGIN,
 }
 # THEORY §6.4's rig, the one the tank values above were found on: chamber volumes at the ends of
 # the stroke and the supply's pressure above ambient
@@ -96,7 +101,7 @@ def default_gains(model) -> dict[str, float]:
 
 PARAM_UNITS = {"rho": "1", "Mv": "kg", "KE": "N s/m", "KP": "N/m", "lam": "1/s", "E_min": "J", "E_max": "J",
                "E_f0": "J", "f_cutoff": "Hz", "v_tau": "s", "tau_v": "s", "tau_aw": "s", "dt": "s",
-               "aw_gap": "m", "aw_speed": "m/s"}
+               "aw_gap": "m", "aw_speed": "m/s", "flow_margin": "1"}
 # Each parameter is clamped into this range inside the C (a NaN becomes an end), so no parameter
 # vector can make the controller divide by zero or return NaN. E_min/E_max/E_f0 are wide on purpose:
 # a test disables the bound with E_min = -1e9.
@@ -104,7 +109,7 @@ PARAM_RANGES = {
     "rho": (0.0, 100.0), "Mv": (1e-3, 1e3), "KE": (0.0, 1e5), "KP": (0.0, 1e7), "lam": (0.0, 1e6),
     "E_min": (-1e12, 1e12), "E_max": (-1e12, 1e12), "E_f0": (-1e12, 1e12),
     "f_cutoff": (1e-3, 1e4), "v_tau": (1e-6, 1.0), "tau_v": (1e-6, 1.0), "tau_aw": (1e-6, 100.0),
-    "dt": (1e-6, 1.0), "aw_gap": (1e-6, 1.0), "aw_speed": (1e-6, 100.0),
+    "dt": (1e-6, 1.0), "aw_gap": (1e-6, 1.0), "aw_speed": (1e-6, 100.0), "flow_margin": (0.0, 0.9),
 }
 DIAGNOSTICS = ("Fad", "Fad_dot", "Fa", "W_act", "W_e", "E_f", "p_x", "status", "beta", "xv", "xv_dot",
                "f", "f_dot", "discarded", "virtual_work", "u_des", "delta", "xE", "xE_dot", "xdot_f",
@@ -129,7 +134,8 @@ SCENARIO_GAINS = {
     "rho": (0.0, 100.0, False, False, "power amplification ratio"),
     "Mv": (0.0, 1e3, True, False, "virtual inertia"),
     "KE": (0.0, 1e5, False, False, "shape-velocity gain"),
-    "KP": (0.0, 1e7, False, False, "shape-position gain"),
+    "KP": (0.0, 1e5, False, False, "shape-position gain (1e7 N/m drove the shape mode past the control "
+           "rate: g < 0 in the hostile campaign)"),
     "lam": (0.0, 1e6, False, False, "force-error energy decay rate lambda"),
     "E_min": (0.0, 1e4, False, False, "flywheel lower bound"),
     "E_max": (0.0, 1e4, True, False, "flywheel upper bound"),
@@ -141,6 +147,8 @@ SCENARIO_GAINS = {
     "tau_aw": (0.0, 100.0, True, False, "anti-windup time constant"),
     "aw_gap": (0.0, 1.0, True, False, "anti-windup: largest lead of xv over x while the valve saturates"),
     "aw_speed": (0.0, 100.0, True, False, "anti-windup: largest lead of xv' over x' while the valve saturates"),
+    "flow_margin": (0.0, 0.9, False, False, "how much more air power than its design flow the true valve may "
+                    "commit, per path, in the bound's prediction (below 1: else no command could recharge the tank)"),
 }
 
 # status bits
@@ -249,21 +257,48 @@ def _committed_power(cmd, u_valve, g_plus, g_minus, alpha, hold, lag_ratio):
             + lag_ratio * ca.if_else(end >= 0, g_plus, g_minus) * end)
 
 
-def _closest_feasible(target, rhs, power, kinks, u_max):
-    """Command in ``[-u_max, u_max]`` closest to ``target`` with ``power(cmd) <= rhs``.
+def _curvature_power(cmd, u_valve, psi_plus, psi_minus, curvature, alpha, hold, lag_ratio, dt):
+    """Upper bound, per step, on the energy the committed air adds beyond its first-order value
+    ``Phi_i dm_i`` [R; docs/theory.md "The bound's flow margin"].
 
-    ``power`` is piecewise linear in the command with its kinks at ``kinks`` (where the mean and
-    the end-of-step openings change sign), so the feasible set is a union of at most three
-    intervals, each found exactly. Returns ``(cmd, feasible)``."""
-    k1 = ca.fmin(ca.fmax(ca.fmin(kinks[0], kinks[1]), -u_max), u_max)
-    k2 = ca.fmin(ca.fmax(ca.fmax(kinks[0], kinks[1]), -u_max), u_max)
-    ends = [(-u_max, k1), (k1, k2), (k2, u_max)]
+    Chamber ``i`` receives or loses ``dm_i = psi_i (|mean| dt + |end| tau_v)`` (each opening on its
+    own branch); the effort ``Phi_i`` changes by at most ``gamma R T_i/m_i`` per unit of mass
+    (isothermal ``R T ln(P/Pbar)``, the adiabatic one by ``gamma``), and by at most twice that while
+    an outflow takes at most half the chamber's mass, so the excess is at most
+    ``curvature_i dm_i^2`` with ``curvature_i = gamma (R T_i)^2/(P_i V_i)``: convex in ``cmd``."""
+    mean = (1 - alpha) * cmd + alpha * u_valve
+    end = (1 - hold) * cmd + hold * u_valve
+    total = 0
+    for i in range(2):
+        dm = (ca.if_else(mean >= 0, psi_plus[i], psi_minus[i]) * ca.fabs(mean)
+              + lag_ratio * ca.if_else(end >= 0, psi_plus[i], psi_minus[i]) * ca.fabs(end)) * dt
+        total = total + curvature[i] * dm * dm
+    return total / dt
+
+
+def _closest_feasible(target, rhs, power, kinks, u_max):
+    """Command in ``[-u_max, u_max]`` closest to ``target`` with ``power(cmd) <= rhs``, where ``power``
+    is convex on each piece between ``kinks`` (where the mean and the end-of-step openings change sign).
+
+    On each piece between the sorted breakpoints (the kinks and the clamped target) the chord of
+    ``power`` lies on or above it (convexity), so the chord's feasible set, found exactly, is a
+    feasible subset; with the target a breakpoint, a feasible target is always found itself.
+    Returns ``(cmd, feasible)``."""
+    def clamp(v):
+        return ca.fmin(ca.fmax(v, -u_max), u_max)
+
+    a, b, t = clamp(kinks[0]), clamp(kinks[1]), clamp(target)
+    lo_ab, hi_ab = ca.fmin(a, b), ca.fmax(a, b)
+    s1 = ca.fmin(lo_ab, t)
+    s3 = ca.fmax(hi_ab, t)
+    s2 = ca.fmax(lo_ab, ca.fmin(hi_ab, t))  # the middle of the three
+    points = [-u_max, s1, s2, s3, u_max]
+    values = [power(p) for p in points]
     best, best_dist = ca.SX(0.0), ca.SX(BIG)
-    for lo, hi in ends:
-        p_lo, p_hi = power(lo), power(hi)
+    for lo, hi, p_lo, p_hi in zip(points[:-1], points[1:], values[:-1], values[1:]):
         width = hi - lo
         slope = ca.if_else(width > 1e-15 * u_max, (p_hi - p_lo) / ca.fmax(width, 1e-300), 0.0)
-        # on [lo, hi]: power(c) = p_lo + slope (c - lo) <= rhs
+        # on [lo, hi]: chord(c) = p_lo + slope (c - lo) <= rhs
         limit = lo + (rhs - p_lo) / ca.if_else(ca.fabs(slope) > 0, slope, 1.0)
         lo2 = ca.if_else(slope < 0, ca.fmax(lo, limit), lo)
         hi2 = ca.if_else(slope > 0, ca.fmin(hi, limit), hi)
@@ -401,9 +436,19 @@ def _step(d: Design, s_raw, m_raw, prm):
     u_valve = s["u_valve"]
     g1_plus = fp1 * Phi1 - fp2 * Phi2  # gamma1 on each branch: air power per unit opening
     g1_minus = fm1 * Phi1 - fm2 * Phi2
+    # the same, robust to a true valve that commits up to (1 + flow_margin) times the design flow on
+    # each path (its W-raising part grows, its W-lowering part shrinks), plus the convex excess of the
+    # committed mass (docs/theory.md "The bound's flow margin")
+    margin = prm["flow_margin"]
+    r_plus = g1_plus + margin * (ca.fabs(fp1 * Phi1) + ca.fabs(fp2 * Phi2))
+    r_minus = g1_minus - margin * (ca.fabs(fm1 * Phi1) + ca.fabs(fm2 * Phi2))
+    scale = (1 + margin) ** 2 * d.gamma
+    curvature = (scale * (d.R * T1) ** 2 / ca.fmax(P1 * d.A1 * y1, 1e-12),
+                 scale * (d.R * T2) ** 2 / ca.fmax(P2 * d.A2 * y2, 1e-12))
 
     def power(cmd):
-        return _committed_power(cmd, u_valve, g1_plus, g1_minus, alpha, hold, lag_ratio)
+        return (_committed_power(cmd, u_valve, r_plus, r_minus, alpha, hold, lag_ratio)
+                + _curvature_power(cmd, u_valve, (fp1, fp2), (fm1, fm2), curvature, alpha, hold, lag_ratio, dt))
 
     kinks = (-alpha * u_valve / (1 - alpha), -hold * u_valve / (1 - hold))  # mean / end opening = 0
     avail = (E_f - prm["E_min"]) / dt

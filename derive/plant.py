@@ -503,7 +503,9 @@ def describe(model) -> dict:
     stroke = rig.stroke
     plant_keys = [
         _key("friction_viscous", "N s/m", "viscous friction b", 0.0, 1e4, target="b_visc"),
-        _key("friction_coulomb", "N", "Coulomb friction Fc (smoothed: Fc tanh(x'/v_s))", 0.0, 1e4, target="F_coulomb"),
+        _key("friction_coulomb", "N", "Coulomb friction Fc (smoothed: Fc tanh(x'/v_s)); at most a quarter of "
+             "what the actuator pushes on its weaker side (a load it can still move)", 0.0,
+             0.25 * (rig.Ps - rig.Po) * min(rig.A1, rig.A2), target="F_coulomb"),
         _key("friction_velocity", "m/s", "Coulomb smoothing velocity v_s", 0.0, 1.0, low_open=True,
              target="v_coulomb"),
         _key("heat_transfer", "W/(m^2 K)", "wall heat-transfer coefficient", 0.0, 1e4, target="h_wall"),
@@ -512,15 +514,17 @@ def describe(model) -> dict:
         dict(_key("valve_lag", "s", "true valve time constant (0: none); at most 6 ms and 5/3 of the controller's "
                   "valve model controller.tau_v (a 6.7 ms valve gave g < 0 with a 3 ms and with a 6.7 ms model)",
                   0.0, 0.006, target="tau_valve"), at_most={"controller": "tau_v", "factor": 5.0 / 3.0}),
-        _key("mass_mismatch", "kg", "added to the model's load mass (the controller keeps the model's); "
-             "the sum must stay positive", -rig.M, 1e3, low_open=True, target="dM"),
-        _key("supply_pressure_offset", "Pa", "added to the model's supply.Ps; the supply must stay above "
-             "ambient.Po", rig.Po - rig.Ps, 1e7, low_open=True, target="dPs"),
+        _key("mass_mismatch", "kg", "added to the model's load mass (the controller keeps the model's): "
+             "the true load from half to twice the model's", -0.5 * rig.M, rig.M, target="dM"),
+        _key("supply_pressure_offset", "Pa", "added to the model's supply.Ps: a regulator's error, up to "
+             "10 % of the supply pressure", -0.1 * rig.Ps, 0.1 * rig.Ps,
+             target="dPs"),
         _key("laminar_ratio", "1", "pressure ratio above which the true valve flow is linear", 0.9, 1.0,
              high_open=True, target="r_lam"),
         # the true valve (derive/plant.py valve_edges, valve_flux; docs/theory.md "Valve mismatch")
         _key("valve_area_error", "1", "relative error of the true valve's effective area (discharge "
-             "coefficient): the true area is (1 + e) times the controller's", -0.5, 0.5, target="dA_valve"),
+             "coefficient): the true area is (1 + e) times the controller's (with asymmetry and nonlinearity at "
+             "most controller.flow_margin)", -0.5, 0.5, target="dA_valve"),
         _key("valve_asymmetry", "1", "the true area is (1 + a) times on the u > 0 edges (supply -> 1, 2 -> "
              "ambient) and (1 - a) times on the u < 0 edges", -0.5, 0.5, target="asym_valve"),
         _key("valve_nonlinearity", "1", "curvature c of the true opening-to-area map z (1 + c (z/u_max - 1)): "
@@ -532,12 +536,12 @@ def describe(model) -> dict:
              target="b_valve"),
         _key("valve_subsonic_index", "1", "ISO 6358 subsonic index m of that law (default 0.5, or the "
              "datasheet's)", 0.1, 1.0, target="m_valve"),
-        _key("leak_across", "m^2", "effective area of a leak from chamber to chamber (piston seal)", 0.0,
-             rig.u_max, target="A_leak_12"),
-        _key("leak_ambient_1", "m^2", "effective area of a leak from chamber 1 to ambient", 0.0, rig.u_max,
-             target="A_leak_1"),
-        _key("leak_ambient_2", "m^2", "effective area of a leak from chamber 2 to ambient (rod seal)", 0.0,
-             rig.u_max, target="A_leak_2"),
+        _key("leak_across", "m^2", "effective area of a leak from chamber to chamber (piston seal), up to "
+             "5 % of the valve's u_max", 0.0, 0.05 * rig.u_max, target="A_leak_12"),
+        _key("leak_ambient_1", "m^2", "effective area of a leak from chamber 1 to ambient, up to 5 % of u_max",
+             0.0, 0.05 * rig.u_max, target="A_leak_1"),
+        _key("leak_ambient_2", "m^2", "effective area of a leak from chamber 2 to ambient (rod seal), up to "
+             "5 % of u_max", 0.0, 0.05 * rig.u_max, target="A_leak_2"),
         _key("pressure_sensor_bandwidth", "Hz", "bandwidth of the first-order pressure sensors (0: ideal)", 0.0,
              1e6, target="f_pressure"),
         _key("force_sensor_bandwidth", "Hz", "bandwidth of the first-order force sensor (0: ideal)", 0.0, 1e6,

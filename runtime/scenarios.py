@@ -67,19 +67,21 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
     ),
     "human": (
         Field("port", str, "", "interaction port the person acts at (default: the model's human port)"),
-        _f("stiffness", "N/m", "person's stiffness towards the intent: Fh = k (x_h - x) - b x'", 0.0, 1e4),
+        _f("stiffness", "N/m", "person's stiffness towards the intent: Fh = k (x_h - x) - b x' (a braced arm "
+           "reaches a few kN/m)", 0.0, 5e3),
         _f("damping", "N s/m", "person's damping b (a damper-like person takes energy out)", 0.0, 1e3),
     ),
     "intent": (  # the inline table human.intent
         Field("kind", str, "", "intent trajectory x_h(t) = offset + amplitude sin(2 pi frequency t)",
               choices=INTENT_KINDS),
         _f("amplitude", "m", "amplitude of the intent", 0.0, 1.0),
-        _f("frequency", "Hz", "frequency of the intent", 0.0, 50.0),
+        _f("frequency", "Hz", "frequency of the intent (a person's voluntary motion stays below about 5 Hz)", 0.0, 10.0),
         _f("offset", "m", "centre of the intent (inside the port's range unless initial.position is given)",
            -1.0, 1.0),
     ),
     "wall": (  # environment.<port>.wall
-        _f("position", "m", "wall position x_w; it blocks motion towards +x beyond it", -1.0, 2.0),
+        _f("position", "m", "wall position x_w; it blocks motion towards +x beyond it (inside the port's range, "
+           "ahead of the start)", -1.0, 2.0),
         _f("stiffness", "N/m", "wall stiffness k_w: Fe = -max(0, k_w (x - x_w) + b_w x') while x > x_w",
            0.0, 1e8, low_open=True),
         _f("damping", "N s/m", "wall damping b_w", 0.0, 1e5),
@@ -90,13 +92,16 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         _f("time", "s", "release time", 0.0),
     ),
     "sensors": (  # keys of [plant], acting on each measurement by its unit
-        _f("pressure_noise", "Pa", "standard deviation of the pressure sensors' noise", 0.0, 1e6),
-        _f("pressure_quantum", "Pa", "pressure sensors' resolution (0: none)", 0.0, 1e6),
-        _f("force_noise", "N", "standard deviation of the force sensors' noise", 0.0, 1e4),
-        _f("force_quantum", "N", "force sensors' resolution (0: none)", 0.0, 1e4),
-        _f("position_noise", "m", "standard deviation of the position sensors' noise", 0.0, 1.0),
-        _f("position_quantum", "m", "position sensors' resolution (0: none)", 0.0, 1.0),
-        _f("velocity_noise", "m/s", "standard deviation of the velocity measurements' noise", 0.0, 10.0),
+        # bounded where a sensor is still a sensor: the tank books the measured air energy, so a
+        # pressure noise of 1e6 Pa (hostile campaign) is booked as energy nobody put in
+        _f("pressure_noise", "Pa", "standard deviation of the pressure sensors' noise (a 10 bar transducer's "
+           "is 0.1-1 kPa)", 0.0, 2e3),
+        _f("pressure_quantum", "Pa", "pressure sensors' resolution (0: none)", 0.0, 2e3),
+        _f("force_noise", "N", "standard deviation of the force sensors' noise", 0.0, 10.0),
+        _f("force_quantum", "N", "force sensors' resolution (0: none)", 0.0, 10.0),
+        _f("position_noise", "m", "standard deviation of the position sensors' noise", 0.0, 1e-3),
+        _f("position_quantum", "m", "position sensors' resolution (0: none)", 0.0, 1e-3),
+        _f("velocity_noise", "m/s", "standard deviation of the velocity measurements' noise", 0.0, 0.05),
     ),
 }
 ENVIRONMENT_PARTS = ("wall", "release")
@@ -435,6 +440,17 @@ def _cross_checks(d: dict, where: str, manifest: dict) -> None:
         if limit is not None and force is not None and abs(force) > limit:
             _fail(where, f"environment.{port}.release.force", force, f"allowed range [{-limit:.4g}, {limit:.4g}] N: "
                   "half of what the actuator can push on its weaker side")
+    for port, env in d.get("environment", {}).items():
+        wall = env.get("wall")
+        if wall is None:
+            continue
+        lo, hi = manifest["system"]["ports"][port]["range"]
+        start = d.get("initial", {}).get("position", d["human"]["intent"]["offset"] if port == d["human"]["port"]
+                                         else lo)
+        if not (lo <= wall["position"] <= hi and wall["position"] >= start):
+            _fail(where, f"environment.{port}.wall.position", wall["position"],
+                  f"allowed range [{max(lo, start):g}, {hi:g}] m: inside the port's range [{lo:g}, {hi:g}] m and "
+                  f"ahead of the start at {start:g} m (a run may not start inside the wall)")
     lo, hi = manifest["system"]["ports"][d["human"]["port"]]["range"]
     offset = d["human"]["intent"]["offset"]
     if not lo <= offset <= hi and "position" not in d.get("initial", {}):

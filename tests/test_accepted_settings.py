@@ -75,3 +75,25 @@ def test_the_edges_of_the_accepted_ranges_stay_passive(model):
                       [f"environment.{port}.release={{ force = {-limit}, time = 2.0 }}"],
                       [f"controller.E_f0={read_manifest(model)['functions'] and _default(model, 'E_min')}"]):
         assert _g(f"{model}_wall", overrides) >= 0.0, overrides
+
+
+@pytest.mark.parametrize("overrides, words", [
+    # the hostile campaign's worst edges (docs/campaigns.md) are outside the accepted ranges now
+    (["plant.pressure_noise=1e6"], ["plant.pressure_noise = 1000000.0", "[0, 2000] Pa"]),
+    (["plant.force_noise=1e4"], ["plant.force_noise = 10000.0", "[0, 10] N"]),
+    (["plant.friction_coulomb=1e4"], ["plant.friction_coulomb = 10000.0", "[0, 86.1649] N"]),
+    (["plant.supply_pressure_offset=1e7"], ["plant.supply_pressure_offset = 10000000.0", "[-60000, 60000] Pa"]),
+    (["plant.mass_mismatch=-1.8"], ["plant.mass_mismatch = -1.8", "[-1.7, 3.4] kg"]),
+    (["human.stiffness=1e4"], ["human.stiffness = 10000.0", "[0, 5000] N/m"]),
+    (["controller.KP=1e7"], ["controller.KP = 10000000.0", "[0, 100000] N/m"]),
+    (["controller.flow_margin=1.0"], ["controller.flow_margin = 1.0", "[0, 0.9]"]),
+    (['environment.load.wall={ position = -1.0, stiffness = 1e6, damping = 0.0 }'],
+     ["environment.load.wall.position = -1.0", "ahead of the start", "may not start inside the wall"]),
+])
+def test_the_hostile_campaigns_worst_edges_are_rejected(overrides, words):
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("hpa_iso_free", overrides=overrides)
+    message = str(err.value)
+    assert "hpa_iso_free.toml" in message and "\n" not in message
+    for w in words:
+        assert w in message, (w, message)

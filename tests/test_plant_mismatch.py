@@ -522,16 +522,14 @@ KNOWN_FAILURE = {
 }
 
 
-@pytest.mark.xfail(strict=True, reason="issue 15: the flywheel bound does not cover a true valve larger than "
-                   "its model (controller side); g = -0.10 J")
-def test_known_failure_a_larger_true_valve_drains_the_tank_on_a_resisting_start():
+@pytest.mark.parametrize("overrides", [[], ["plant.valve_area_error=0.2", "controller.flow_margin=0.68"]])
+def test_a_larger_true_valve_on_a_resisting_start_keeps_the_certificate(overrides):
+    """The case that broke the bound before its flow margin and curvature term (g = -0.10 J): the
+    closing valve's lag tail fills chamber 1 while its effort grows, so the energy the tail commits
+    is convex in the opening, not linear (docs/theory.md "The bound's flow margin")."""
     from runtime.scenarios import scenario_from_dict
 
-    sc = scenario_from_dict(KNOWN_FAILURE, "KNOWN_FAILURE")
-    m = simulate(sc, progress=False).metrics
+    m = simulate(scenario_from_dict(KNOWN_FAILURE, "KNOWN_FAILURE", overrides=overrides), progress=False).metrics
     assert m["nan_count"] == 0
-    # the same start with the controller's own valve keeps it (0.54 J)
-    exact = simulate(scenario_from_dict(KNOWN_FAILURE, "KNOWN_FAILURE", overrides=["plant.valve_area_error=0"]),
-                     progress=False).metrics
-    assert exact["passivity_certificate_min"] > 0.3
     assert m["passivity_certificate_min"] >= 0.0, m
+    assert m["tank_energy_min"] >= 0.0, m

@@ -62,7 +62,7 @@ def test_docs_table_is_the_schema():
     ("run.duration", None, ["run.duration is missing", "(0, 3600] s"]),
     ("run.duration", 1e-4, ["run.duration = 0.0001", "[0.001, 3600] s", "one control period"]),
     ("run.speed", 3.0, ["unknown key run.speed", "control_rate, duration, plant_substeps, seed"]),
-    ("human.stiffness", -5.0, ["human.stiffness = -5.0", "[0, 10000] N/m"]),
+    ("human.stiffness", -5.0, ["human.stiffness = -5.0", "[0, 5000] N/m"]),
     ("human.intent.kind", "square", ["human.intent.kind = 'square'", "one of 'sine'"]),
     ("human.intent.amplitude", None, ["human.intent.amplitude is missing"]),
     ("human.intent", None, ["human.intent is missing"]),
@@ -70,12 +70,12 @@ def test_docs_table_is_the_schema():
     ("environment.carriage.wall.position", 0.06, ["environment.carriage", "allowed ports: load"]),
     ("environment.load.spring", {"stiffness": 1.0}, ["unknown key environment.load.spring", "wall, release"]),
     ("human.port", "elsewhere", ["human.port = 'elsewhere'", "one of 'load'"]),
-    ("controller.KP", -1.0, ["controller.KP = -1.0", "[0, 1e+07] N/m"]),
+    ("controller.KP", -1.0, ["controller.KP = -1.0", "[0, 100000] N/m"]),
     ("controller.gain", 1.0, ["unknown key controller.gain", "KP"]),
     ("controller.E_min", 3.0, ["controller.E_min = 3.0", "below controller.E_max = 2.0"]),
     ("plant.valve_lag", 2.0, ["plant.valve_lag = 2.0", "[0, 0.006] s"]),
-    ("plant.mass_mismatch", -3.4, ["plant.mass_mismatch = -3.4", "(-3.4, 1000] kg"]),
-    ("plant.supply_pressure_offset", -5e5, ["plant.supply_pressure_offset = -500000.0", "(-498675, 1e+07] Pa"]),
+    ("plant.mass_mismatch", -3.4, ["plant.mass_mismatch = -3.4", "[-1.7, 3.4] kg"]),
+    ("plant.supply_pressure_offset", -5e5, ["plant.supply_pressure_offset = -500000.0", "[-60000, 60000] Pa"]),
     ("plant.friction", 1.0, ["unknown key plant.friction", "friction_coulomb"]),
     ("initial.position", 0.2, ["initial.position = 0.2", "[0, 0.1] m"]),
     ("sensors", {"noise": 1.0}, ["unknown section or key [sensors]", "[plant]"]),
@@ -201,7 +201,7 @@ def test_overrides_set_any_key_with_the_files_checks(tmp_path):
                                      "environment.load.wall={ position = 0.06, stiffness = 1e5, damping = 0.0 }"])
     assert sc.human["stiffness"] == 800.0 and sc.seed == 3 and sc.controller["KP"] == 5e3
     assert sc.wall == {"position": 0.06, "stiffness": 1e5, "damping": 0.0}
-    for item, words in (("human.stiffness=-1", ["human.stiffness = -1.0", "[0, 10000] N/m"]),
+    for item, words in (("human.stiffness=-1", ["human.stiffness = -1.0", "[0, 5000] N/m"]),
                         ("human.stifness=800", ["unknown key human.stifness", "stiffness"]),
                         ("controller.KP=fast", ["controller.KP", "expected a number", "'fast'"]),
                         ("run.seed", ["--set 'run.seed'", "KEY=VALUE"])):

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: c0618601c6afb974034a53c0810db59952ad39568042a0fc74e5d5e2f89e50ae
+ * generator hash: addd5b035aa535e63e588d088b769c13c8e5cd7960b8b82e3b583b18a2360c43
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      992
  *   energy_rates                    875
  *   controller_init                 391
- *   controller_step                1834
+ *   controller_step                2118
  *   design_flows                    177
  */
 /* ========================================================================================== */
@@ -246,10 +246,10 @@ int hpa_adb_f32_port_gains(const float *in, float *out);
 int hpa_adb_f32_energy_rates(const float *in, float *out);
 
 /* hpa_adb_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
- *   in:  meas[5] (mixed), params[15] (mixed)
+ *   in:  meas[5] (mixed), params[16] (mixed)
  *   out: state[11] (mixed)
  *   operations: 391 (add 98, mul 106, div 32, sqrt 1, transcendental 26, compare 77, select 51) */
-#define HPA_ADB_F32_CONTROLLER_INIT_N_IN 20
+#define HPA_ADB_F32_CONTROLLER_INIT_N_IN 21
 #define HPA_ADB_F32_CONTROLLER_INIT_N_OUT 11
 #define HPA_ADB_F32_CONTROLLER_INIT_N_WORK 29  /* scalar temporaries on the stack */
 #define HPA_ADB_F32_CONTROLLER_INIT_IN_MEAS 0
@@ -274,6 +274,7 @@ int hpa_adb_f32_energy_rates(const float *in, float *out);
 #define HPA_ADB_F32_CONTROLLER_INIT_IN_PARAMS_DT 17
 #define HPA_ADB_F32_CONTROLLER_INIT_IN_PARAMS_AW_GAP 18
 #define HPA_ADB_F32_CONTROLLER_INIT_IN_PARAMS_AW_SPEED 19
+#define HPA_ADB_F32_CONTROLLER_INIT_IN_PARAMS_FLOW_MARGIN 20
 #define HPA_ADB_F32_CONTROLLER_INIT_OUT_STATE 0
 #define HPA_ADB_F32_CONTROLLER_INIT_OUT_STATE_XV 0
 #define HPA_ADB_F32_CONTROLLER_INIT_OUT_STATE_XV_DOT 1
@@ -289,12 +290,12 @@ int hpa_adb_f32_energy_rates(const float *in, float *out);
 int hpa_adb_f32_controller_init(const float *in, float *out);
 
 /* hpa_adb_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
- *   in:  state[11] (mixed), meas[5] (mixed), params[15] (mixed)
+ *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1834 (add 464, mul 395, div 111, sqrt 8, transcendental 69, compare 477, select 310) */
-#define HPA_ADB_F32_CONTROLLER_STEP_N_IN 31
+ *   operations: 2118 (add 533, mul 468, div 121, sqrt 8, transcendental 69, compare 544, select 375) */
+#define HPA_ADB_F32_CONTROLLER_STEP_N_IN 32
 #define HPA_ADB_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 155  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 146  /* scalar temporaries on the stack */
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1
@@ -329,6 +330,7 @@ int hpa_adb_f32_controller_init(const float *in, float *out);
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_PARAMS_DT 28
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_PARAMS_AW_GAP 29
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_PARAMS_AW_SPEED 30
+#define HPA_ADB_F32_CONTROLLER_STEP_IN_PARAMS_FLOW_MARGIN 31
 #define HPA_ADB_F32_CONTROLLER_STEP_OUT_U 0
 #define HPA_ADB_F32_CONTROLLER_STEP_OUT_NEXT_STATE 1
 #define HPA_ADB_F32_CONTROLLER_STEP_OUT_NEXT_STATE_XV 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     129b7034976557a17450af6305ddf6310e0e8e20b6a3aecd55768df088369040
- * generator hash: c0618601c6afb974034a53c0810db59952ad39568042a0fc74e5d5e2f89e50ae
+ * generator hash: addd5b035aa535e63e588d088b769c13c8e5cd7960b8b82e3b583b18a2360c43
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 141
- *   controller_step                1311
+ *   controller_step                1591
  *   design_flows                    163
  */
 /* ========================================================================================== */
@@ -246,10 +246,10 @@ int hpa_iso_port_gains(const double *in, double *out);
 int hpa_iso_energy_rates(const double *in, double *out);
 
 /* hpa_iso_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
- *   in:  meas[5] (mixed), params[15] (mixed)
+ *   in:  meas[5] (mixed), params[16] (mixed)
  *   out: state[11] (mixed)
  *   operations: 141 (add 44, mul 33, div 8, sqrt 1, transcendental 2, compare 32, select 21) */
-#define HPA_ISO_CONTROLLER_INIT_N_IN 20
+#define HPA_ISO_CONTROLLER_INIT_N_IN 21
 #define HPA_ISO_CONTROLLER_INIT_N_OUT 11
 #define HPA_ISO_CONTROLLER_INIT_N_WORK 27  /* scalar temporaries on the stack */
 #define HPA_ISO_CONTROLLER_INIT_IN_MEAS 0
@@ -274,6 +274,7 @@ int hpa_iso_energy_rates(const double *in, double *out);
 #define HPA_ISO_CONTROLLER_INIT_IN_PARAMS_DT 17
 #define HPA_ISO_CONTROLLER_INIT_IN_PARAMS_AW_GAP 18
 #define HPA_ISO_CONTROLLER_INIT_IN_PARAMS_AW_SPEED 19
+#define HPA_ISO_CONTROLLER_INIT_IN_PARAMS_FLOW_MARGIN 20
 #define HPA_ISO_CONTROLLER_INIT_OUT_STATE 0
 #define HPA_ISO_CONTROLLER_INIT_OUT_STATE_XV 0
 #define HPA_ISO_CONTROLLER_INIT_OUT_STATE_XV_DOT 1
@@ -289,12 +290,12 @@ int hpa_iso_energy_rates(const double *in, double *out);
 int hpa_iso_controller_init(const double *in, double *out);
 
 /* hpa_iso_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
- *   in:  state[11] (mixed), meas[5] (mixed), params[15] (mixed)
+ *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1311 (add 359, mul 227, div 65, sqrt 6, transcendental 17, compare 387, select 250) */
-#define HPA_ISO_CONTROLLER_STEP_N_IN 31
+ *   operations: 1591 (add 428, mul 296, div 75, sqrt 6, transcendental 17, compare 454, select 315) */
+#define HPA_ISO_CONTROLLER_STEP_N_IN 32
 #define HPA_ISO_CONTROLLER_STEP_N_OUT 35
-#define HPA_ISO_CONTROLLER_STEP_N_WORK 142  /* scalar temporaries on the stack */
+#define HPA_ISO_CONTROLLER_STEP_N_WORK 133  /* scalar temporaries on the stack */
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE_XV_DOT 1
@@ -329,6 +330,7 @@ int hpa_iso_controller_init(const double *in, double *out);
 #define HPA_ISO_CONTROLLER_STEP_IN_PARAMS_DT 28
 #define HPA_ISO_CONTROLLER_STEP_IN_PARAMS_AW_GAP 29
 #define HPA_ISO_CONTROLLER_STEP_IN_PARAMS_AW_SPEED 30
+#define HPA_ISO_CONTROLLER_STEP_IN_PARAMS_FLOW_MARGIN 31
 #define HPA_ISO_CONTROLLER_STEP_OUT_U 0
 #define HPA_ISO_CONTROLLER_STEP_OUT_NEXT_STATE 1
 #define HPA_ISO_CONTROLLER_STEP_OUT_NEXT_STATE_XV 1
