@@ -260,7 +260,9 @@ def test_shipped_specs(model, tmp_path, capsys):
         assert key in sampled, f"{key} is not sampled: rerun campaigns/make_hostile.py {model}"
         assert sampled[key].values == mh.edges(key, f), f"{key}: not at its edges; rerun make_hostile.py {model}"
     assert hostile.runs == 10000
-    for spec in (ROOT / "campaigns" / "amplifier.toml", ROOT / "campaigns" / f"{model}_hostile.toml"):
+    assert load_campaign(ROOT / "campaigns" / "amplifier_mismatch.toml", model=model).model == model
+    for spec in (ROOT / "campaigns" / "amplifier.toml", ROOT / "campaigns" / "amplifier_mismatch.toml",
+                 ROOT / "campaigns" / f"{model}_hostile.toml"):
         s = _campaign(capsys, spec, "--model", model, "--runs", 3, "--scheduler", "none", "--out",
                       tmp_path / spec.stem, "--no-figures", "--no-progress")
         assert s["runs"] == 3 and s["errors"] == 0, s
