@@ -132,10 +132,11 @@ DIAGNOSTIC_INFO = {"Fad": ("N", "actuator"), "Fad_dot": ("N/s", "actuator"), "Fa
 # clamps above: these are the settings a user is offered; dt is always 1/run.control_rate.
 SCENARIO_GAINS = {
     "rho": (0.0, 100.0, False, False, "power amplification ratio"),
-    "Mv": (0.0, 1e3, True, False, "virtual inertia"),
+    "Mv": (0.2, 100.0, False, False, "virtual inertia (below 0.3 kg the loop limit-cycles, THEORY §6.4; 0.1 kg "
+           "gave g < 0)"),
     "KE": (0.0, 1e5, False, False, "shape-velocity gain"),
-    "KP": (0.0, 1e5, False, False, "shape-position gain (1e7 N/m drove the shape mode past the control "
-           "rate: g < 0 in the hostile campaign)"),
+    "KP": (0.0, 3e4, False, False, "shape-position gain (the shape mode stays below the valve's bandwidth; "
+           "1e5 N/m with a stiff person held the tank at its reserve and 1e7 N/m broke the certificate)"),
     "lam": (0.0, 1e6, False, False, "force-error energy decay rate lambda"),
     "E_min": (0.0, 1e4, False, False, "flywheel lower bound"),
     "E_max": (0.0, 1e4, True, False, "flywheel upper bound"),

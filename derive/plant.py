@@ -502,7 +502,9 @@ def describe(model) -> dict:
     port = model["load"]["name"]
     stroke = rig.stroke
     plant_keys = [
-        _key("friction_viscous", "N s/m", "viscous friction b", 0.0, 1e4, target="b_visc"),
+        _key("friction_viscous", "N s/m", "viscous friction b; at 1 m/s at most a quarter of what the actuator "
+             "pushes on its weaker side (1e4 N s/m broke the certificate in the hostile campaign)", 0.0,
+             0.25 * (rig.Ps - rig.Po) * min(rig.A1, rig.A2), target="b_visc"),
         _key("friction_coulomb", "N", "Coulomb friction Fc (smoothed: Fc tanh(x'/v_s)); at most a quarter of "
              "what the actuator pushes on its weaker side (a load it can still move)", 0.0,
              0.25 * (rig.Ps - rig.Po) * min(rig.A1, rig.A2), target="F_coulomb"),
@@ -537,11 +539,12 @@ def describe(model) -> dict:
         _key("valve_subsonic_index", "1", "ISO 6358 subsonic index m of that law (default 0.5, or the "
              "datasheet's)", 0.1, 1.0, target="m_valve"),
         _key("leak_across", "m^2", "effective area of a leak from chamber to chamber (piston seal), up to "
-             "5 % of the valve's u_max", 0.0, 0.05 * rig.u_max, target="A_leak_12"),
-        _key("leak_ambient_1", "m^2", "effective area of a leak from chamber 1 to ambient, up to 5 % of u_max",
-             0.0, 0.05 * rig.u_max, target="A_leak_1"),
+             "0.5 % of the valve's u_max (a worn seal; 2 % with a stiff person drained the tank)", 0.0,
+             0.005 * rig.u_max, target="A_leak_12"),
+        _key("leak_ambient_1", "m^2", "effective area of a leak from chamber 1 to ambient, up to 0.5 % of u_max",
+             0.0, 0.005 * rig.u_max, target="A_leak_1"),
         _key("leak_ambient_2", "m^2", "effective area of a leak from chamber 2 to ambient (rod seal), up to "
-             "5 % of u_max", 0.0, 0.05 * rig.u_max, target="A_leak_2"),
+             "0.5 % of u_max", 0.0, 0.005 * rig.u_max, target="A_leak_2"),
         _key("pressure_sensor_bandwidth", "Hz", "bandwidth of the first-order pressure sensors (0: ideal)", 0.0,
              1e6, target="f_pressure"),
         _key("force_sensor_bandwidth", "Hz", "bandwidth of the first-order force sensor (0: ideal)", 0.0, 1e6,
@@ -552,10 +555,10 @@ def describe(model) -> dict:
              default="intent"),
         _key("velocity", "m/s", "initial velocity; beyond 1 m/s the first impact on an end stop outruns the "
              "flywheel's bound (2 m/s gave g = -0.40 J on hpa_iso)", -1.0, 1.0, target="xdot", default=0.0),
-        _key("pressure_2", "Pa", "initial chamber 2 pressure; chamber 1 balances the forces", 1e3, 1e7,
-             target="P2", default=3.0e5),
-        _key("temperature", "K", "initial gas temperature of both chambers", 100.0, 1000.0, low_open=True,
-             target="T", default=rig.To),
+        _key("pressure_2", "Pa", "initial chamber 2 pressure, from ambient to the supply; chamber 1 balances "
+             "the forces", rig.Po, rig.Ps, target="P2", default=3.0e5),
+        _key("temperature", "K", "initial gas temperature of both chambers (a rig's air: -20 to +80 C)",
+             253.15, 353.15, target="T", default=rig.To),
     ]
     return {
         "ports": {port: {
@@ -567,6 +570,9 @@ def describe(model) -> dict:
                             # a released load the actuator can hold with margin: half of what it pushes
                             # on its weaker side (400 N on hpa_iso drove it into a stop, g = -1.08 J)
                             "release_force_limit": 0.5 * (rig.Ps - rig.Po) * min(rig.A1, rig.A2)},
+            # what the actuator pushes on its weaker side: a person (stiffness x the largest distance
+            # between the intent and the stroke) may not push harder
+            "push_limit": (rig.Ps - rig.Po) * min(rig.A1, rig.A2),
         }},
         "human_port": port,
         "plant_keys": plant_keys,

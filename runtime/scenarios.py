@@ -96,7 +96,8 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         # pressure noise of 1e6 Pa (hostile campaign) is booked as energy nobody put in
         _f("pressure_noise", "Pa", "standard deviation of the pressure sensors' noise (a 10 bar transducer's "
            "is 0.1-1 kPa)", 0.0, 2e3),
-        _f("pressure_quantum", "Pa", "pressure sensors' resolution (0: none)", 0.0, 2e3),
+        _f("pressure_quantum", "Pa", "pressure sensors' resolution (0: none; a 12-bit converter on 10 bar: 244 Pa)",
+           0.0, 500.0),
         _f("force_noise", "N", "standard deviation of the force sensors' noise", 0.0, 10.0),
         _f("force_quantum", "N", "force sensors' resolution (0: none)", 0.0, 10.0),
         _f("position_noise", "m", "standard deviation of the position sensors' noise", 0.0, 1e-3),
@@ -451,11 +452,23 @@ def _cross_checks(d: dict, where: str, manifest: dict) -> None:
             _fail(where, f"environment.{port}.wall.position", wall["position"],
                   f"allowed range [{max(lo, start):g}, {hi:g}] m: inside the port's range [{lo:g}, {hi:g}] m and "
                   f"ahead of the start at {start:g} m (a run may not start inside the wall)")
-    lo, hi = manifest["system"]["ports"][d["human"]["port"]]["range"]
+    port = manifest["system"]["ports"][d["human"]["port"]]
+    push = port.get("push_limit")
+    if push is not None:  # the person may not push harder than the actuator can
+        lo, hi = port["range"]
+        intent = d["human"]["intent"]
+        reach = max(abs(intent["offset"] + intent["amplitude"] - lo), abs(intent["offset"] - intent["amplitude"] - hi))
+        force = d["human"]["stiffness"] * reach
+        if force > push * (1 + 1e-12):
+            _fail(where, "human.stiffness", d["human"]["stiffness"],
+                  f"allowed range [0, {push / reach:.4g}] N/m with this intent: the person would push with up to "
+                  f"{force:.4g} N (stiffness x {reach:.4g} m, the farthest the intent gets from a point of the "
+                  f"range [{lo:g}, {hi:g}] m), more than the {push:.4g} N the actuator pushes on its weaker side")
+    lo, hi = port["range"]
     offset = d["human"]["intent"]["offset"]
-    if not lo <= offset <= hi and "position" not in d.get("initial", {}):
-        _fail(where, "human.intent.offset", offset, f"allowed range [{lo:g}, {hi:g}] m (the start position unless "
-              "initial.position is given)")
+    if not lo <= offset <= hi:
+        _fail(where, "human.intent.offset", offset, f"allowed range [{lo:g}, {hi:g}] m: the port's range (the start "
+              "position unless initial.position is given)")
 
 
 def built_in_substeps(manifest: dict) -> int:

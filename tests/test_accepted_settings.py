@@ -85,7 +85,7 @@ def test_the_edges_of_the_accepted_ranges_stay_passive(model):
     (["plant.supply_pressure_offset=1e7"], ["plant.supply_pressure_offset = 10000000.0", "[-60000, 60000] Pa"]),
     (["plant.mass_mismatch=-1.8"], ["plant.mass_mismatch = -1.8", "[-1.7, 3.4] kg"]),
     (["human.stiffness=1e4"], ["human.stiffness = 10000.0", "[0, 5000] N/m"]),
-    (["controller.KP=1e7"], ["controller.KP = 10000000.0", "[0, 100000] N/m"]),
+    (["controller.KP=1e7"], ["controller.KP = 10000000.0", "[0, 30000] N/m"]),
     (["controller.flow_margin=1.0"], ["controller.flow_margin = 1.0", "[0, 0.9]"]),
     (['environment.load.wall={ position = -1.0, stiffness = 1e6, damping = 0.0 }'],
      ["environment.load.wall.position = -1.0", "ahead of the start", "may not start inside the wall"]),

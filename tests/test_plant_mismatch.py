@@ -457,7 +457,7 @@ KINDS = ("free", "wall", "resist", "release")
 # "Valve mismatch and sensor dynamics"); leak areas as fractions of u_max
 SUITE = {"valve_area_error": (-0.25, 0.25), "valve_asymmetry": (-0.15, 0.15), "valve_nonlinearity": (-0.5, 0.5),
          "valve_overlap": (-0.05, 0.15), "valve_critical_ratio": (0.2, 0.5), "valve_subsonic_index": (0.4, 0.6),
-         "leak_across": (0.0, 0.02), "leak_ambient_1": (0.0, 0.01), "leak_ambient_2": (0.0, 0.01),
+         "leak_across": (0.0, 0.005), "leak_ambient_1": (0.0, 0.005), "leak_ambient_2": (0.0, 0.005),
          "pressure_sensor_bandwidth": (200.0, 2000.0), "force_sensor_bandwidth": (100.0, 1000.0)}
 
 

@@ -70,7 +70,7 @@ def test_docs_table_is_the_schema():
     ("environment.carriage.wall.position", 0.06, ["environment.carriage", "allowed ports: load"]),
     ("environment.load.spring", {"stiffness": 1.0}, ["unknown key environment.load.spring", "wall, release"]),
     ("human.port", "elsewhere", ["human.port = 'elsewhere'", "one of 'load'"]),
-    ("controller.KP", -1.0, ["controller.KP = -1.0", "[0, 100000] N/m"]),
+    ("controller.KP", -1.0, ["controller.KP = -1.0", "[0, 30000] N/m"]),
     ("controller.gain", 1.0, ["unknown key controller.gain", "KP"]),
     ("controller.E_min", 3.0, ["controller.E_min = 3.0", "below controller.E_max = 2.0"]),
     ("plant.valve_lag", 2.0, ["plant.valve_lag = 2.0", "[0, 0.006] s"]),

@@ -92,8 +92,13 @@ def test_loop_holds_the_command_and_feeds_the_plant_state_back(model_name):
 def test_fast_c_loop_equals_the_plain_python_loop(model_name):
     """The hot path (bound buffers, raw calls, row copies) against the generated controller called
     through its ordinary Python interface in the generic loop: identical logs."""
-    reach = np.max(sim.simulate(_scenario(model_name, duration=0.5)).log["x"])  # a wall 5 mm inside the reach
-    sc = _scenario(model_name, duration=0.5, wall={"position": reach - 0.005, "stiffness": 1e5, "damping": 50.0})
+    # a wall 5 mm inside the reach and ahead of the start; the vertical load hangs 8 cm below the
+    # intent of a 300 N/m person, so its intent is raised by that much
+    lifted = {"human": {"intent": {"kind": "sine", "amplitude": 0.02, "frequency": 2.0, "offset": 0.13}},
+              "initial": {"position": 0.05}} if model_name == "hpa_vertical" else {}
+    reach = np.max(sim.simulate(_scenario(model_name, duration=0.5, **lifted)).log["x"])
+    sc = _scenario(model_name, duration=0.5, wall={"position": reach - 0.005, "stiffness": 1e5, "damping": 50.0},
+                   **lifted)
     fast = sim.simulate(sc)
     m = load(model_name)
     c = sim.CController(m, sc.controller)

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: addd5b035aa535e63e588d088b769c13c8e5cd7960b8b82e3b583b18a2360c43
+ * generator hash: 9dc07fd086d5aed10fb50084160bb315d7e38b4fab849761863110153e42e940
  * Arithmetic operations per function:
  *   plant_step                    41543
  *   plant_init                       77
