@@ -458,12 +458,18 @@ def _cross_checks(d: dict, where: str, manifest: dict) -> None:
         lo, hi = port["range"]
         intent = d["human"]["intent"]
         reach = max(abs(intent["offset"] + intent["amplitude"] - lo), abs(intent["offset"] - intent["amplitude"] - hi))
-        force = d["human"]["stiffness"] * reach
-        if force > push * (1 + 1e-12):
+        spring = d["human"]["stiffness"] * reach
+        if spring > push * (1 + 1e-12):
             _fail(where, "human.stiffness", d["human"]["stiffness"],
                   f"allowed range [0, {push / reach:.4g}] N/m with this intent: the person would push with up to "
-                  f"{force:.4g} N (stiffness x {reach:.4g} m, the farthest the intent gets from a point of the "
+                  f"{spring:.4g} N (stiffness x {reach:.4g} m, the farthest the intent gets from a point of the "
                   f"range [{lo:g}, {hi:g}] m), more than the {push:.4g} N the actuator pushes on its weaker side")
+        speed = abs(d.get("initial", {}).get("velocity", 0.0))
+        if spring + d["human"]["damping"] * speed > push * (1 + 1e-12):
+            _fail(where, "human.damping", d["human"]["damping"],
+                  f"allowed range [0, {(push - spring) / speed:.4g}] N s/m with initial.velocity = "
+                  f"{speed:g} m/s: the person would push with up to {spring + d['human']['damping'] * speed:.4g} N "
+                  f"at the start, more than the {push:.4g} N the actuator pushes on its weaker side")
     lo, hi = port["range"]
     offset = d["human"]["intent"]["offset"]
     if not lo <= offset <= hi:

@@ -87,6 +87,7 @@ def test_the_edges_of_the_accepted_ranges_stay_passive(model):
     (["human.stiffness=1e4"], ["human.stiffness = 10000.0", "[0, 5000] N/m"]),
     (["controller.KP=1e7"], ["controller.KP = 10000000.0", "[0, 30000] N/m"]),
     (["controller.flow_margin=1.0"], ["controller.flow_margin = 1.0", "[0, 0.9]"]),
+    (["initial.velocity=-1.0", "human.damping=1000.0"], ["human.damping = 1000.0", "at the start"]),
     (['environment.load.wall={ position = -1.0, stiffness = 1e6, damping = 0.0 }'],
      ["environment.load.wall.position = -1.0", "ahead of the start", "may not start inside the wall"]),
 ])
