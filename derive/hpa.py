@@ -131,14 +131,16 @@ DIAGNOSTIC_INFO = {"Fad": ("N", "actuator"), "Fad_dot": ("N/s", "actuator"), "Fa
 # what a scenario's [controller] may set: (low, high, low_open, high_open, doc). Stricter than the
 # clamps above: these are the settings a user is offered; dt is always 1/run.control_rate.
 SCENARIO_GAINS = {
-    "rho": (0.0, 100.0, False, False, "power amplification ratio"),
+    "rho": (0.0, 10.0, False, False, "power amplification ratio (the seed's rigs use 2-5; 100 broke the "
+            "certificate)"),
     "Mv": (0.2, 100.0, False, False, "virtual inertia (below 0.3 kg the loop limit-cycles, THEORY §6.4; 0.1 kg "
            "gave g < 0)"),
     "KE": (0.0, 1e5, False, False, "shape-velocity gain"),
     "KP": (0.0, 3e4, False, False, "shape-position gain (the shape mode stays below the valve's bandwidth; "
            "1e5 N/m with a stiff person held the tank at its reserve and 1e7 N/m broke the certificate)"),
     "lam": (0.0, 1e6, False, False, "force-error energy decay rate lambda"),
-    "E_min": (0.0, 1e4, False, False, "flywheel lower bound"),
+    "E_min": (0.0, 1e4, False, False, "flywheel lower bound: the reserve that absorbs one step's prediction "
+              "error, at least half the model's default"),
     "E_max": (0.0, 1e4, True, False, "flywheel upper bound"),
     "E_f0": (0.0, 1e4, False, False, "initial flywheel energy"),
     "f_cutoff": (0.0, 1e4, True, False, "force filter cut-off"),
@@ -151,6 +153,10 @@ SCENARIO_GAINS = {
     "flow_margin": (0.0, 0.9, False, False, "how much more air power than its design flow the true valve may "
                     "commit, per path, in the bound's prediction (below 1: else no command could recharge the tank)"),
 }
+
+# a scenario's E_min is at least this fraction of the model's default (no reserve: one step's
+# prediction error takes g below 0; g = -0.02 J with E_min = 0 in the hostile campaign)
+RESERVE_FLOOR = 0.5
 
 # status bits
 BAD_MEASUREMENT, SATURATED, BOUND_LIMITED, DECOUPLED, INFEASIBLE, TANK_FULL = 1, 2, 4, 8, 16, 32
@@ -565,11 +571,12 @@ def describe(model) -> dict:
     pairs and force scaling the metrics report, and the terms of its energy bookkeeping
     (THEORY §6.3; runtime/simulate.py sums them by name)."""
     port = model["load"]["name"]
+    reserve = default_gains(model)["E_min"]
     return {
         "family": "amplifier",
-        "controller_keys": [{"key": k, "unit": PARAM_UNITS[k], "doc": doc, "low": lo, "high": hi, "low_open": lo_open,
-                             "high_open": hi_open, "target": k} for k, (lo, hi, lo_open, hi_open, doc)
-                            in SCENARIO_GAINS.items()],
+        "controller_keys": [{"key": k, "unit": PARAM_UNITS[k], "doc": doc, "low": RESERVE_FLOOR * reserve
+                             if k == "E_min" else lo, "high": hi, "low_open": lo_open, "high_open": hi_open,
+                             "target": k} for k, (lo, hi, lo_open, hi_open, doc) in SCENARIO_GAINS.items()],
         "control_period": "dt",
         "coordination": [{"name": port, "position": ["x", "xv"], "velocity": ["xdot", "xv_dot"]}],
         "force_scaling": [{"name": port, "actual": "Fa", "reference": "Fh_true", "gain": "rho"}],  # the true force, not the sensed

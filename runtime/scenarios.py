@@ -60,7 +60,8 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
     "run": (
         _f("duration", "s", "simulated time", 0.0, 3600.0, low_open=True),
         _f("control_rate", "Hz", "controller rate (zero-order hold on the valve command); below 500 Hz the "
-           "bound's one-step prediction fails (g = -0.25 J at 200 Hz on hpa_iso_wall)", 500.0, 20000.0),
+           "bound's one-step prediction fails (g = -0.25 J at 200 Hz on hpa_iso_wall); 20 kHz with a 2 kN/m person "
+           "gave g = -0.52 J on hpa_vertical", 500.0, 10000.0),
         Field("plant_substeps", int, "1", "RK4 sub-steps per control period: a multiple of the sub-steps "
               "built into plant_step; sub-step length 1/(control_rate plant_substeps) in [1, 50] us", low=1),
         Field("seed", int, "1", "seed of the sensor noise; default 0", low=0),
@@ -68,7 +69,7 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
     "human": (
         Field("port", str, "", "interaction port the person acts at (default: the model's human port)"),
         _f("stiffness", "N/m", "person's stiffness towards the intent: Fh = k (x_h - x) - b x' (a braced arm "
-           "reaches a few kN/m)", 0.0, 5e3),
+           "reaches about 2 kN/m; 3-5 kN/m with rho = 3 limit-cycled and drained the tank)", 0.0, 2e3),
         _f("damping", "N s/m", "person's damping b (a damper-like person takes energy out)", 0.0, 1e3),
     ),
     "intent": (  # the inline table human.intent
@@ -100,8 +101,8 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
            0.0, 500.0),
         _f("force_noise", "N", "standard deviation of the force sensors' noise", 0.0, 10.0),
         _f("force_quantum", "N", "force sensors' resolution (0: none)", 0.0, 10.0),
-        _f("position_noise", "m", "standard deviation of the position sensors' noise", 0.0, 1e-3),
-        _f("position_quantum", "m", "position sensors' resolution (0: none)", 0.0, 1e-3),
+        _f("position_noise", "m", "standard deviation of the position sensors' noise", 0.0, 5e-4),
+        _f("position_quantum", "m", "position sensors' resolution (0: none; an encoder's is 1-10 um)", 0.0, 1e-4),
         _f("velocity_noise", "m/s", "standard deviation of the velocity measurements' noise", 0.0, 0.05),
     ),
 }
@@ -475,6 +476,11 @@ def _cross_checks(d: dict, where: str, manifest: dict) -> None:
     if not lo <= offset <= hi:
         _fail(where, "human.intent.offset", offset, f"allowed range [{lo:g}, {hi:g}] m: the port's range (the start "
               "position unless initial.position is given)")
+    amplitude = d["human"]["intent"]["amplitude"]
+    if offset - amplitude < lo - 1e-12 or offset + amplitude > hi + 1e-12:
+        _fail(where, "human.intent.amplitude", amplitude, f"allowed range [0, {min(offset - lo, hi - offset):.4g}] m "
+              f"with offset {offset:g} m: the intent stays inside the port's range [{lo:g}, {hi:g}] m (an intent "
+              "beyond it slams the end stops, faster than the 1 kHz samples resolve)")
 
 
 def built_in_substeps(manifest: dict) -> int:

@@ -44,17 +44,19 @@ def test_position_co_ordination_and_amplified_force_over_randomised_runs(model_n
 
 # a person and motion that saturate the rig's valve most of the time (the 8 mm^2 valve of the
 # vertical rig needs a faster, stiffer drive: 8 Hz at 3000 N/m saturates it 0.7 % of the time)
-SATURATING_DRIVE = {"hpa_vertical": (5000.0, 10.0)}
+# a stiff person (at the accepted 2 kN/m) and high gains or amplification: the valve saturates
+SATURATING_DRIVE = {"hpa_vertical": (2000.0, 8.0, {"rho": 8.0})}
+SATURATING_DEFAULT = (2000.0, 10.0, {"rho": 5.0, "KP": 3e4, "KE": 200.0, "lam": 3000.0})
 
 
 def test_valve_saturation_is_handled_by_anti_windup(model_name):
     """A stiff person driving a 2 cm, 8 Hz motion saturates the valve most of the time (without
     reaching the end stops); the virtual state must not run away and the loop must stay passive."""
-    stiffness, frequency = SATURATING_DRIVE.get(model_name, (3000.0, 8.0))
+    stiffness, frequency, gains = SATURATING_DRIVE.get(model_name, SATURATING_DEFAULT)
     sc = random_scenario(np.random.default_rng(3), model_name, "free",
                          human={"stiffness": stiffness, "damping": 40.0,
                                 "intent": {"kind": "sine", "amplitude": 0.02, "frequency": frequency,
-                                           "offset": sc_stroke(model_name) / 2}})
+                                           "offset": sc_stroke(model_name) / 2}}, controller=gains)
     result = simulate(sc, progress=False)
     log, m = result.log, result.metrics
     saturated = (log["diag_status"].astype(int) & hpa.SATURATED) != 0

@@ -55,14 +55,14 @@ def test_docs_table_is_the_schema():
 
 @pytest.mark.parametrize("path, value, expected", [
     ("run.duration", -1.0, ["run.duration = -1.0", "(0, 3600] s"]),
-    ("run.control_rate", "fast", ["run.control_rate", "expected a number", "[500, 20000] Hz"]),
+    ("run.control_rate", "fast", ["run.control_rate", "expected a number", "[500, 10000] Hz"]),
     ("run.plant_substeps", 20.0, ["run.plant_substeps", "expected an integer"]),
     ("run.plant_substeps", 30, ["run.plant_substeps = 30", "multiple of 20"]),
     ("run.plant_substeps", 10, ["run.plant_substeps = 10", "100 us", "[20, 1000]"]),
     ("run.duration", None, ["run.duration is missing", "(0, 3600] s"]),
     ("run.duration", 1e-4, ["run.duration = 0.0001", "[0.001, 3600] s", "one control period"]),
     ("run.speed", 3.0, ["unknown key run.speed", "control_rate, duration, plant_substeps, seed"]),
-    ("human.stiffness", -5.0, ["human.stiffness = -5.0", "[0, 5000] N/m"]),
+    ("human.stiffness", -5.0, ["human.stiffness = -5.0", "[0, 2000] N/m"]),
     ("human.intent.kind", "square", ["human.intent.kind = 'square'", "one of 'sine'"]),
     ("human.intent.amplitude", None, ["human.intent.amplitude is missing"]),
     ("human.intent", None, ["human.intent is missing"]),
@@ -201,7 +201,7 @@ def test_overrides_set_any_key_with_the_files_checks(tmp_path):
                                      "environment.load.wall={ position = 0.06, stiffness = 1e5, damping = 0.0 }"])
     assert sc.human["stiffness"] == 800.0 and sc.seed == 3 and sc.controller["KP"] == 5e3
     assert sc.wall == {"position": 0.06, "stiffness": 1e5, "damping": 0.0}
-    for item, words in (("human.stiffness=-1", ["human.stiffness = -1.0", "[0, 5000] N/m"]),
+    for item, words in (("human.stiffness=-1", ["human.stiffness = -1.0", "[0, 2000] N/m"]),
                         ("human.stifness=800", ["unknown key human.stifness", "stiffness"]),
                         ("controller.KP=fast", ["controller.KP", "expected a number", "'fast'"]),
                         ("run.seed", ["--set 'run.seed'", "KEY=VALUE"])):

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     129b7034976557a17450af6305ddf6310e0e8e20b6a3aecd55768df088369040
- * generator hash: 9dc07fd086d5aed10fb50084160bb315d7e38b4fab849761863110153e42e940
+ * generator hash: d9024bef938ad4ff1d363c41148dde258e2f98baea9dc656b0fe3f872ee7bb2d
  * Arithmetic operations per function:
  *   plant_step                    41460
  *   plant_init                       73

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: 9dc07fd086d5aed10fb50084160bb315d7e38b4fab849761863110153e42e940
+ * generator hash: d9024bef938ad4ff1d363c41148dde258e2f98baea9dc656b0fe3f872ee7bb2d
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
