@@ -7,7 +7,7 @@ and of the forearm, both measured from the horizontal plane (the parallelogram d
 absolute, not relative to ``q2``)::
 
     x = c1 (l1 c2 + l2 s3),   y = s1 (l1 c2 + l2 s3),   z = l1 s2 - l2 c3
-    J = d(x, y, z)/dq,        det J = -l1 l2 (l1 c2 + l2 s3) cos(q2 - q3)
+    J = d(x, y, z)/dq,        det J = l1 l2 (l1 c2 + l2 s3) cos(q2 - q3)
     M_m(q) = J^T M_p J        apparent joint-space inertia of a tip mass M_p (THEORY §8: ``J^T Mp J``)
 
 ``M_p`` is the model file's ``master.mass`` (``kind = "electric"``: the apparent mass at the tip,
@@ -39,7 +39,7 @@ from .translate import Translator
 L1, L2 = "0.215", "0.170"  # m, THEORY §8
 # joint ranges (rad) where the tests hold the properties: yaw +-50 deg, upper arm -10..60 deg,
 # forearm -30..60 deg, and |q2 - q3| <= 60 deg (the forearm stays 30 deg off perpendicular); inside,
-# rho = l1 c2 + l2 s3 >= 0.022 m and |cos(q2 - q3)| >= 0.5, so |det J| >= 1.9e-4 m^3
+# rho = l1 c2 + l2 s3 >= 0.10 m and |cos(q2 - q3)| >= 0.5, so |det J| >= 1.8e-3 m^3 (20,000 samples: 1.89e-3)
 WORKSPACE = {"q1": (-math.radians(50), math.radians(50)), "q2": (-math.radians(10), math.radians(60)),
              "q3": (-math.radians(30), math.radians(60)), "q2_minus_q3": math.radians(60)}
 
