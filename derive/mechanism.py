@@ -169,6 +169,10 @@ def derive(links: tuple[Link, ...], gravity: str = STANDARD_GRAVITY) -> Dynamics
     foot = frames[-1][:3, 3]
     Jf = foot.jacobian(q)
     M += m_p * Jf.T * Jf
+    # exact symmetry: the products above sum M_kj and M_jk in different orders, which CSE cannot merge
+    for k in range(n):
+        for j in range(k + 1, n):
+            M[j, k] = M[k, j]
     V += m_p * g0 * foot[2]
     C = christoffel_coriolis(M, q, qd)
     grav = sp.Matrix([V.diff(qi) for qi in q])
@@ -213,3 +217,82 @@ def casadi_functions(dyn: Dynamics, prefix: str = "leg") -> dict[str, ca.Functio
         f"{prefix}_dynamics": ca.Function(f"{prefix}_dynamics", [q, qd, tau, m_p], [qdd],
                                           ["q", "qd", "tau", "m_p"], ["qdd"]),
     }
+
+
+def cholesky_solve(M, b):
+    """``M^-1 b`` for a symmetric positive definite ``n x n`` CasADi matrix by ``M = L L^T`` (straight-line,
+    ``n`` square roots), then forward and back substitution [R; Golub & Van Loan §4.2]::
+
+        L_jj = sqrt(M_jj - sum_k<j L_jk^2),   L_ij = (M_ij - sum_k<j L_ik L_jk)/L_jj   (i > j)
+        L y = b,   L^T x = y
+
+    Only the lower triangle of ``M`` is read. Emitted as C it is the "small Cholesky solve" THEORY §8
+    suggests instead of symbolic 3 x 3 inverses; tests/test_leg_emit.py compares both (values and
+    operation counts)."""
+    n = M.shape[0]
+    L = [[None] * n for _ in range(n)]
+    for j in range(n):
+        L[j][j] = ca.sqrt(M[j, j] - sum((L[j][k] * L[j][k] for k in range(j)), ca.SX(0)))
+        for i in range(j + 1, n):
+            L[i][j] = (M[i, j] - sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))) / L[j][j]
+    y = [None] * n
+    for i in range(n):
+        y[i] = (b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))) / L[i][i]
+    x = [None] * n
+    for i in reversed(range(n)):
+        x[i] = (y[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))) / L[i][i]
+    return ca.vertcat(*x)
+
+
+def adjugate_solve(M, b):
+    """``M^-1 b = adj(M) b / det(M)`` with sympy's closed-form adjugate of a symmetric ``n x n`` matrix
+    applied to the entries of ``M`` (the "symbolic inverse"; for comparison with :func:`cholesky_solve`)."""
+    n = M.shape[0]
+    A = sp.Matrix(n, n, lambda i, j: sp.Symbol(f"m{min(i, j)}_{max(i, j)}"))
+    adj, det = A.adjugate(), A.det()
+    tr = Translator({sp.Symbol(f"m{i}_{j}"): M[i, j] for i in range(n) for j in range(i, n)})
+    d = tr(det)
+    return ca.vertcat(*[sum((tr(adj[i, k]) * b[k] for k in range(n)), ca.SX(0)) / d for i in range(n)])
+
+
+def functions(model, prefix: str = "leg") -> list:
+    """The linkage's functions as FunctionSpecs for the emit path (derive/emit_c.py); ``M, C, g`` and the
+    foot from their sympy expressions (the C is compared with them), the forward dynamics by
+    :func:`cholesky_solve`. Not in the catalog yet (issue 14 item 2)."""
+    from .spec import FunctionSpec, Port
+
+    dyn = derive(links_from_model(model["mechanism"]))
+    n = dyn.n
+    q, qd, mp = sp.Matrix(dyn.q), sp.Matrix(dyn.qd), dyn.payload
+    src = "[R] THEORY §8; tests/test_mechanism.py"
+    q_port = Port("q", "rad", "joint angles (DH theta minus theta_offset)", size=n)
+    qd_port = Port("qd", "rad/s", "joint velocities", size=n)
+    mp_port = Port("m_p", "kg", "point payload at the foot")
+    lin = casadi_functions(dyn, prefix)
+
+    def dynamics(sx):
+        M = lin[f"{prefix}_mass_matrix"](sx["q"], sx["m_p"])
+        rhs = sx["tau"] - ca.mtimes(lin[f"{prefix}_coriolis"](sx["q"], sx["qd"], sx["m_p"]), sx["qd"]) \
+            - lin[f"{prefix}_gravity"](sx["q"], sx["m_p"])
+        return {"qdd": cholesky_solve(M, rhs)}
+
+    return [
+        FunctionSpec(f"{prefix}_mass_matrix", "joint-space mass matrix M(q) with the foot payload", src,
+                     [q_port, mp_port], [Port("M", "kg m^2", "M, column-major", size=n * n)],
+                     sympy_outputs={"M": sp.Matrix(dyn.M.T).reshape(n * n, 1)},
+                     symbols={"q": q, "m_p": mp}),
+        FunctionSpec(f"{prefix}_coriolis", "Christoffel Coriolis matrix C(q, q')", src,
+                     [q_port, qd_port, mp_port], [Port("C", "kg m^2/s", "C, column-major", size=n * n)],
+                     sympy_outputs={"C": sp.Matrix(dyn.C.T).reshape(n * n, 1)}, symbols={"q": q, "qd": qd, "m_p": mp}),
+        FunctionSpec(f"{prefix}_gravity", "gravity torques g(q) = dV/dq", src, [q_port, mp_port],
+                     [Port("g", "N m", "gravity torque per joint", size=n)],
+                     sympy_outputs={"g": dyn.g}, symbols={"q": q, "m_p": mp}),
+        FunctionSpec(f"{prefix}_foot", "foot position and its Jacobian", src, [q_port],
+                     [Port("p", "m", "foot position in the base frame", size=3),
+                      Port("J", "m/rad", "dp/dq, column-major", size=3 * n)],
+                     sympy_outputs={"p": dyn.foot, "J": sp.Matrix(dyn.foot_jacobian.T).reshape(3 * n, 1)},
+                     symbols={"q": q}),
+        FunctionSpec(f"{prefix}_forward_dynamics", "q'' = M^-1 (tau - C q' - g) by a Cholesky solve", src,
+                     [q_port, qd_port, Port("tau", "N m", "joint torques", size=n), mp_port],
+                     [Port("qdd", "rad/s^2", "joint accelerations", size=n)], casadi_outputs=dynamics),
+    ]
