@@ -49,10 +49,10 @@ friction; the ground is the plane ``z = z_g``, penetration ``delta = z_g - p_f,z
 to the integrator's order; ``D_g' >= 0``; no NaN/Inf over the envelope.)
 
 ``leg_plant_step`` integrates one call of ``dt`` with ``plant.N_SUBSTEPS`` RK4 sub-steps
-(plant.rk4_steps). The contact's stiffness limits the sub-step: ``k_g``, ``b_g`` and
-``mu F_n / v_slip`` over the foot's apparent mass must stay inside RK4's stability region at
-``dt/N_SUBSTEPS`` (defaults 1e5 N/m, 300 N s/m, ``v_slip`` 10 mm/s at 50 us: ``omega h <= 0.1``,
-and ``mu F_n h/(v_slip m)`` about 0.8 for 60 N on a 0.3 kg foot).
+(plant.rk4_steps). The contact's spring and the friction's ``mu F_n / v_slip`` bound the sub-step in
+principle; with 50 us sub-steps a landing with the valves driven hard stays finite for ``v_slip`` down to
+0.5 mm/s (docs/theory.md, "Crawler leg", note 9). Defaults ``k_g = 1e5 N/m``, ``b_g = 300 N s/m``,
+``v_slip = 10 mm/s``; the default ground ``z_g = -1 m`` is out of reach (no contact).
 
 Not emitted: nothing in derive/catalog.py imports this module (issue 14 item 2 will).
 """
