@@ -169,9 +169,12 @@ def derive(links: tuple[Link, ...], gravity: str = STANDARD_GRAVITY) -> Dynamics
     foot = frames[-1][:3, 3]
     Jf = foot.jacobian(q)
     M += m_p * Jf.T * Jf
-    # exact symmetry: the products above sum M_kj and M_jk in different orders, which CSE cannot merge
+    # exact symmetry (the products above sum M_kj and M_jk in different orders, which CSE cannot merge),
+    # and each entry of the upper triangle expanded and trigsimp-ed: an exact rewriting that cuts M from
+    # 347 to 69 operations and the Christoffel C built from it from 1011 to 104 (docs/theory.md)
     for k in range(n):
-        for j in range(k + 1, n):
+        for j in range(k, n):
+            M[k, j] = sp.trigsimp(sp.expand(M[k, j]))
             M[j, k] = M[k, j]
     V += m_p * g0 * foot[2]
     C = christoffel_coriolis(M, q, qd)
