@@ -33,6 +33,8 @@ With ``T_0i = A_1 ... A_i``, ``A_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``,
 - ``m_p`` is a point payload at the foot (the origin of the last frame, ``p_f``, ``J_f = dp_f/dq``);
   it is an input of every function (0-5 kg in THEORY §8's suite) so one derivation serves every payload.
 - Gravity ``g0 = 9.80665 m/s^2`` acts along ``-z_0`` of the base frame (the body's frame, ``z_0`` up).
+- ``M`` is made exactly symmetric and its entries ``trigsimp(expand(.))``-ed before ``C`` is built (exact;
+  after CSE ``M`` 347 -> 69 operations, ``C`` 1011 -> 104 on the leg rig; 15-20 s once per process).
 - Products of inertia: the model file's ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]`` are the *tensor's* entries
   (``I = [[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]]``, as URDF), docs/theory.md.
 

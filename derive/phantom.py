@@ -78,3 +78,25 @@ def casadi_functions(l1: str = L1, l2: str = L2) -> dict[str, ca.Function]:
     return {"master_kinematics": ca.Function("master_kinematics", [q], [mat(p), mat(J)], ["q"], ["p", "J"]),
             "master_inertia": ca.Function("master_inertia", [q, qd, Mp], [mat(M), mat(C)], ["q", "qd", "M_p"],
                                           ["M", "C"])}
+
+
+def functions(model=None) -> list:
+    """``master_kinematics`` and ``master_inertia`` as FunctionSpecs (sympy route) for the emit path; the
+    link lengths are THEORY §8's (the model file has no key for them). Not in the catalog yet."""
+    from .spec import FunctionSpec, Port
+
+    qs, qds, Mps, p, J, M, C = derive()
+    q, qd = sp.Matrix(qs), sp.Matrix(qds)
+    src = "[R] THEORY §8; tests/test_phantom.py"
+    q_port = Port("q", "rad", "PHANToM joint angles (yaw, upper-arm pitch, forearm pitch from the horizontal)", size=3)
+    return [
+        FunctionSpec("master_kinematics", "PHANToM tip position and Jacobian", src, [q_port],
+                     [Port("p", "m", "tip position", size=3), Port("J", "m/rad", "dp/dq, column-major", size=9)],
+                     sympy_outputs={"p": p, "J": sp.Matrix(J.T).reshape(9, 1)}, symbols={"q": q}),
+        FunctionSpec("master_inertia", "PHANToM apparent inertia J^T Mp J and its Christoffel C", src,
+                     [q_port, Port("qd", "rad/s", "joint velocities", size=3),
+                      Port("M_p", "kg", "apparent tip mass (master.mass)")],
+                     [Port("M", "kg m^2", "column-major", size=9), Port("C", "kg m^2/s", "column-major", size=9)],
+                     sympy_outputs={"M": sp.Matrix(M.T).reshape(9, 1), "C": sp.Matrix(C.T).reshape(9, 1)},
+                     symbols={"q": q, "qd": qd, "M_p": Mps}),
+    ]

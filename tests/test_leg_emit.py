@@ -1,6 +1,6 @@
 """The leg's mechanism and truth plant through the project's emit path (issue 14 item 4) [THEORY §8, §11 item 9].
 
-derive/mechanism.py ``functions`` and derive/leg_plant.py ``functions`` are emitted with
+derive/mechanism.py, derive/phantom.py and derive/leg_plant.py ``functions`` are emitted with
 derive/emit_c.py (as derive/generate.py does, without the catalog: the leg family is not built),
 compiled with the strict flags (runtime/build.py ``STRICT_FLAGS``: -std=c99 -Wall -Wextra -Werror
 -pedantic) and called through ctypes. Double: equal to the sympy expressions (sympy route) or the
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive import emit_c, leg_plant, mechanism, plant
+from derive import emit_c, leg_plant, mechanism, phantom, plant
 from leg_rig import load_leg_rig
 from runtime import build
 
@@ -25,7 +25,7 @@ from runtime import build
 @functools.lru_cache(maxsize=None)
 def _specs():
     model = load_leg_rig()
-    return model, {s.name: s for s in mechanism.functions(model) + leg_plant.functions(model)}
+    return model, {s.name: s for s in mechanism.functions(model) + phantom.functions(model) + leg_plant.functions(model)}
 
 
 def _source(specs, flavour):
@@ -65,21 +65,23 @@ def _call(lib, c_name, real, inputs, n_out):
     return out.astype(np.float64)
 
 
-MECHANISM = ("leg_mass_matrix", "leg_coriolis", "leg_gravity", "leg_foot", "leg_forward_dynamics")
+MECHANISM = ("leg_mass_matrix", "leg_coriolis", "leg_gravity", "leg_foot", "master_kinematics", "master_inertia",
+             "leg_forward_dynamics")
+SYMPY_ROUTE = MECHANISM[:6]
 
 
 def _random_mechanism_inputs(seed, n=20):
     rng = np.random.default_rng(seed)
     for _ in range(n):
         yield {"q": rng.uniform(-0.7, 0.9, 3), "qd": rng.uniform(-3, 3, 3), "tau": rng.uniform(-20, 20, 3),
-               "m_p": rng.uniform(0, 5)}
+               "m_p": rng.uniform(0, 5), "M_p": rng.uniform(0.5, 2)}
 
 
 def test_mechanism_c_equals_the_sympy_expressions():
     _, specs = _specs()
     lib, _ = _library("double", MECHANISM)
     checked = 0
-    for name in MECHANISM[:4]:
+    for name in SYMPY_ROUTE:
         spec = specs[name]
         syms = []
         for p in spec.inputs:
@@ -94,7 +96,7 @@ def test_mechanism_c_equals_the_sympy_expressions():
             want = np.array(ref(*np.concatenate([np.ravel(v) for v in inputs])), dtype=float).ravel()
             np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.max(np.abs(want)))
             checked += 1
-    assert checked == 32
+    assert checked == 8 * len(SYMPY_ROUTE)
 
 
 def test_forward_dynamics_c_by_cholesky_equals_a_dense_solve():
