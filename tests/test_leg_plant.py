@@ -214,3 +214,54 @@ def test_no_nan_or_inf_over_the_envelope():
     P[:100, dt_index] = 1e-3
     nxt = np.array(step.map(100)(S[:100].T, U[:100].T, E[:100].T, P[:100].T))
     assert np.all(np.isfinite(nxt))
+
+
+def test_each_cylinder_follows_the_amplifier_plants_independent_reference():
+    """Per cylinder, the chamber mass and temperature rates, the valve lag and the piston force equal
+    tests/test_plant.py's reference right-hand side (THEORY §2/§3.3 written out in plain Python, no
+    derive/ code) at ``x = x(q)``, ``x' = r q'`` and that cylinder's command: the wiring of joints,
+    commands and chambers, and the mass balance ``m_i' = sum of the valve flows``. Valve mismatch, leaks
+    and sensors off (the reference has none); the lag longer than a sub-step."""
+    from test_plant import _reference_rhs
+
+    model, rhs, _ = _setup()
+    names = leg_plant.state_names(model)
+    S, Pn = _index(names), _index([q.name for q in leg_plant.parameters(model)])
+    mounts = sorted(transmission.mounts_from_model(model), key=lambda m: m.joint)
+    tr = transmission.transmission_function(tuple(mounts), 3)
+    off = ("dA_valve", "asym_valve", "curv_valve", "lap_valve", "A_leak_12", "A_leak_1", "A_leak_2", "f_pressure")
+    states, us, envs, params = _random_inputs(60, seed=15)
+    for s, u, e, p in zip(states, us, envs, params):
+        for k in off:
+            p[Pn[k]] = 0.0
+        p[Pn["b_valve"]] = -1.0
+        p[Pn["tau_valve"]] = max(p[Pn["tau_valve"]], 2e-3)
+        p[Pn["dt"]] = 1e-3
+        rate = np.array(rhs(s, u, e, p)[0]).ravel()
+        x, r, _ = (np.array(v).ravel() for v in tr(s[:3]))
+        pd = {k: p[Pn[k]] for k in ("dPs", "tau_valve", "r_lam", "h_wall", "b_visc", "F_coulomb", "v_coulomb",
+                                     "k_stop", "b_stop")}
+        pd.update(k_h=0.0, b_h=0.0, dM=0.0)
+        for i, a in enumerate(ACTUATORS):
+            rig = leg_plant.cylinder_rig(model, a)
+            cs = [x[i], r[i] * s[3 + i]] + [s[S[f"{k}_{a}"]] for k in ("m1", "T1", "m2", "T2", "u_valve")]
+            ref = _reference_rhs(rig, cs, u[i], 0.0, pd)
+            got = [rate[S[f"{k}_{a}"]] for k in ("m1", "T1", "m2", "T2", "u_valve")]
+            np.testing.assert_allclose(got, ref[2:], rtol=1e-9, atol=1e-12)
+
+
+def test_mass_is_conserved_exactly_with_closed_valves():
+    """Valves closed, no leaks: the chamber masses do not change by a single bit over a run in which the
+    leg moves under gravity, the person and the ground."""
+    model, rhs, init = _setup()
+    S = _index(leg_plant.state_names(model))
+    par = leg_plant.numeric_parameters(model, m_p=2.0, k_h2=10.0, z_g=-0.08, tau_valve=0.0)
+    env = [0.1, -0.2, 0.2, 0.0, 0.0, 0.0]
+    state = np.array(init(np.zeros(3), [0.5, -0.5, 1.0], [3e5] * 3, 293.15, env, par)).ravel()
+    X = ca.MX.sym("X", state.size)
+    step = ca.Function("step", [X], [plant.rk4_steps(rhs, X, ca.DM.zeros(3), ca.DM(env), ca.DM(par), 5e-5, 1)])
+    traj = np.array(step.mapaccum(4000)(state))
+    for a in ACTUATORS:
+        for k in ("m1", "m2", "H_in"):
+            assert np.all(traj[S[f"{k}_{a}"]] == state[S[f"{k}_{a}"]]), (a, k)
+    assert np.ptp(traj[S["q2"]]) > 5e-3 and np.ptp(traj[S["q3"]]) > 5e-3  # it moved, on its air springs
