@@ -25,6 +25,11 @@ at zero.
     M_pist = m_pist diag(r_j^2),   C_pist = m_pist diag(r_j r_j' q_j')          (piston and rod, reflected)
     tau_h,j = k_h,j (q_h,j - q_j) - b_h,j q_j'                                   the person, per joint
 
+The person's torque is measured per joint (THEORY §8: a force sensor on joint 2 for on-site
+amplification) by a first-order sensor of bandwidth ``f_force``, ``s' = 2 pi f (tau_h - s)``, as the
+amplifier plant's ``Fh`` sensor (ideal for ``f = 0`` or a time constant below one sub-step); the
+outputs ``tau_h<j>`` are the sensors, ``tau_h<j>_true`` the truth.
+
 ``B`` maps piston forces to joint torques (``B_ji = r_i``, transmission.py); ``M_pist' - 2 C_pist = 0``.
 Gravity acts on the links and the payload (``-z_0``); the cylinder bodies are part of the links.
 
@@ -58,6 +63,7 @@ Not emitted: nothing in derive/catalog.py imports this module (issue 14 item 2 w
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -67,6 +73,7 @@ from . import mechanism, modelfile, plant, transmission
 CYLINDER_STATE = ("m1", "T1", "m2", "T2", "u_valve", "W_stop", "D_fric", "Q_wall", "H_in", "P1_sensor", "P2_sensor")
 CYLINDER_STATE_UNITS = ("kg", "K", "kg", "K", "m^2", "J", "J", "J", "J", "Pa", "Pa")
 LEG_ACCUMULATORS = ("W_h", "W_ext", "W_g", "D_g")
+TORQUE_SENSOR = "tau_h{}_sensor"  # per joint, after the accumulators
 # the amplifier plant's parameters a cylinder of the leg takes from the leg's (the others are fixed)
 SHARED = ("dt", "b_visc", "F_coulomb", "v_coulomb", "h_wall", "k_stop", "b_stop", "tau_valve", "dPs", "r_lam",
           "dA_valve", "asym_valve", "curv_valve", "lap_valve", "b_valve", "m_valve", "A_leak_12", "A_leak_1",
@@ -106,12 +113,13 @@ def state_names(model) -> tuple[str, ...]:
     names = [f"q{j + 1}" for j in range(n)] + [f"qd{j + 1}" for j in range(n)]
     for m in mounts:
         names += [f"{s}_{m.actuator}" for s in CYLINDER_STATE]
-    return tuple(names) + LEG_ACCUMULATORS
+    return tuple(names) + LEG_ACCUMULATORS + tuple(TORQUE_SENSOR.format(j + 1) for j in range(n))
 
 
 def state_units(model) -> tuple[str, ...]:
     mounts, n = _layout(model)
-    return ("rad",) * n + ("rad/s",) * n + CYLINDER_STATE_UNITS * len(mounts) + ("J",) * len(LEG_ACCUMULATORS)
+    return (("rad",) * n + ("rad/s",) * n + CYLINDER_STATE_UNITS * len(mounts) + ("J",) * len(LEG_ACCUMULATORS)
+            + ("N m",) * n)
 
 
 def env_names(model) -> tuple[str, ...]:
@@ -125,7 +133,8 @@ def output_names(model) -> tuple[str, ...]:
     per_cyl = lambda p: tuple(f"{p}_{m.actuator}" for m in mounts)  # noqa: E731
     return (per_joint("q") + per_joint("qd") + per_cyl("P1") + per_cyl("P2") + per_joint("tau_h")
             + ("foot_x", "foot_y", "foot_z", "F_g_x", "F_g_y", "F_g_z") + per_cyl("Fa") + per_cyl("x")
-            + per_cyl("T1") + per_cyl("T2") + ("E_mech", "E_g") + per_cyl("P1_true") + per_cyl("P2_true"))
+            + per_cyl("T1") + per_cyl("T2") + ("E_mech", "E_g") + per_cyl("P1_true") + per_cyl("P2_true")
+            + tuple(f"tau_h{j + 1}_true" for j in range(n)))
 
 
 def parameters(model) -> tuple[LegParameter, ...]:
@@ -146,6 +155,7 @@ def parameters(model) -> tuple[LegParameter, ...]:
     out += [LegParameter(f"k_h{j + 1}", "N m/rad", f"person's stiffness on joint {j + 1} towards q_h{j + 1}", 0.0)
             for j in range(n)]
     out += [LegParameter(f"b_h{j + 1}", "N m s/rad", f"person's damping on joint {j + 1}", 0.0) for j in range(n)]
+    out += [LegParameter("f_force", "Hz", "bandwidth of the joint torque sensors (first order; 0: ideal)", 0.0)]
     return tuple(out)
 
 
@@ -220,10 +230,19 @@ def rhs_function(model) -> ca.Function:
     T_kin, V_pot = lin["leg_energy"](q, qd, m_p)
     E_mech = T_kin + 0.5 * p["m_pist"] * ca.sumsqr(r * qd) + V_pot
 
-    rate = ca.vertcat(qd, qdd, *cyl_rates, ca.dot(tau_h, qd), ca.dot(F_ext, vf), P_g, D_g)
+    # torque sensors (as derive/plant.py's Fh sensor): s' = w (tau_h - s), ideal for w <= 0 or w h > 1
+    h_sub = p["dt"] / plant.N_SUBSTEPS
+    w = 2 * math.pi * ca.fmax(p["f_force"], 0.0)
+    ideal = ca.logic_or(w <= 0, w * h_sub > 1)
+    sensor = ca.vertcat(*[s[TORQUE_SENSOR.format(j + 1)] for j in range(n)])
+    sensor_rate = (tau_h - sensor) * ca.fmin(w, 1 / ca.fmax(h_sub, plant.RATE_FLOOR))
+    sensed = ca.if_else(ideal, tau_h, sensor)
+
+    rate = ca.vertcat(qd, qdd, *cyl_rates, ca.dot(tau_h, qd), ca.dot(F_ext, vf), P_g, D_g, sensor_rate)
     out = {}
     for j in range(n):
-        out[f"q{j + 1}"], out[f"qd{j + 1}"], out[f"tau_h{j + 1}"] = q[j], qd[j], tau_h[j]
+        out[f"q{j + 1}"], out[f"qd{j + 1}"] = q[j], qd[j]
+        out[f"tau_h{j + 1}"], out[f"tau_h{j + 1}_true"] = sensed[j], tau_h[j]
     for i, m in enumerate(mounts):
         for nm in ("P1", "P2", "Fa", "T1", "T2", "P1_true", "P2_true"):
             out[f"{nm}_{m.actuator}"] = cyl_y[i][nm]
@@ -256,8 +275,13 @@ def init_function(model, rhs: ca.Function) -> ca.Function:
     x, r, _ = trans(q)
     cyls = [plant.Rig.from_model(cylinder_rig(model, m.actuator)) for m in mounts]
 
+    kh = ca.vertcat(*[p[f"k_h{j + 1}"] for j in range(n)])
+    bh = ca.vertcat(*[p[f"b_h{j + 1}"] for j in range(n)])
+    tau_h = kh * (E[:n] - q) - bh * qd  # the torque sensors start at the truth
+
     def state(P1):
         vals = {f"q{j + 1}": q[j] for j in range(n)}
+        vals.update({TORQUE_SENSOR.format(j + 1): tau_h[j] for j in range(n)})
         vals.update({f"qd{j + 1}": qd[j] for j in range(n)})
         for i, (m, c) in enumerate(zip(mounts, cyls)):
             V1 = c.A1 * ca.fmax(c.L1o + x[i], plant.LENGTH_FLOOR)
@@ -298,6 +322,7 @@ def operating_envelope(model) -> dict[str, dict[str, tuple[float, float]]]:
                       f"Q_wall_{a}": (-1.0, 1.0), f"H_in_{a}": (-1.0, 1.0), f"P1_sensor_{a}": (1.5e5, 5e5),
                       f"P2_sensor_{a}": (1.5e5, 5e5)})
     state.update({nm: (-1.0, 1.0) for nm in LEG_ACCUMULATORS})
+    state.update({TORQUE_SENSOR.format(j + 1): (-30.0, 30.0) for j in range(n)})
     u_max = max(plant.Rig.from_model(cylinder_rig(model, m.actuator)).u_max for m in mounts)
     base = plant.operating_envelope(cylinder_rig(model, mounts[0].actuator))["params"]
     params = {nm: base[nm] for nm in SHARED}
@@ -305,6 +330,7 @@ def operating_envelope(model) -> dict[str, dict[str, tuple[float, float]]]:
                    "b_g": (0.0, 600.0), "mu_g": (0.0, 1.2), "v_slip": (5e-3, 5e-2)})
     params.update({f"k_h{j + 1}": (0.0, 50.0) for j in range(n)})
     params.update({f"b_h{j + 1}": (0.0, 2.0) for j in range(n)})
+    params["f_force"] = base["f_force"]
     env = {f"q_h{j + 1}": state[f"q{j + 1}"] for j in range(n)}
     env.update({"F_ext_x": (-50.0, 50.0), "F_ext_y": (-50.0, 50.0), "F_ext_z": (-50.0, 50.0)})
     return {"state": state, "u_cmd": (-1.2 * u_max, 1.2 * u_max), "env": env, "params": params}

@@ -265,3 +265,38 @@ def test_mass_is_conserved_exactly_with_closed_valves():
         for k in ("m1", "m2", "H_in"):
             assert np.all(traj[S[f"{k}_{a}"]] == state[S[f"{k}_{a}"]]), (a, k)
     assert np.ptp(traj[S["q2"]]) > 5e-3 and np.ptp(traj[S["q3"]]) > 5e-3  # it moved, on its air springs
+
+
+@pytest.mark.parametrize("f_force", [0.0, 40.0])
+def test_joint_torque_sensor_is_first_order(f_force):
+    """The person's torque on joint 2 as its sensor reads it (THEORY §8's force sensor): ideal at
+    ``f = 0``; at 40 Hz the response to a step of the person's intent, with the leg held by its closed
+    valves, lags the truth as ``s' = 2 pi f (tau_h - s)`` (the sensor's state integrated here from the
+    plant's own truth output)."""
+    model, rhs, init = _setup()
+    Y = _index(leg_plant.output_names(model))
+    par = leg_plant.numeric_parameters(model, k_h2=30.0, b_h2=0.2, f_force=f_force, tau_valve=0.0)
+    env0, env1 = [0.0] * 6, [0.0, 0.2, 0.0, 0.0, 0.0, 0.0]
+    state = np.array(init(np.zeros(3), np.zeros(3), [3e5] * 3, 293.15, env0, par)).ravel()
+    X = ca.MX.sym("X", state.size)
+    h = 5e-5
+    step = ca.Function("step", [X], [plant.rk4_steps(rhs, X, ca.DM.zeros(3), ca.DM(env1), ca.DM(par), h, 1)])
+    traj = np.hstack([state[:, None], np.array(step.mapaccum(400)(state))])
+    ys = np.array(rhs.map(traj.shape[1])(traj, np.zeros((3, traj.shape[1])), np.tile(env1, (traj.shape[1], 1)).T,
+                                         np.tile(par, (traj.shape[1], 1)).T)[1])
+    true, sensed = ys[Y["tau_h2_true"]], ys[Y["tau_h2"]]
+    assert true[1] > 5.0  # the step: 30 N m/rad x 0.2 rad
+    if f_force == 0.0:
+        np.testing.assert_array_equal(sensed, true)
+        return
+    s = traj[_index(leg_plant.state_names(model))["tau_h2_sensor"], 0]
+    assert s == 0.0 and sensed[0] == 0.0  # it started at the truth before the step
+    w = 2 * np.pi * f_force
+    expected = [s]
+    for k in range(len(true) - 1):  # exact first-order hold over each sub-step, truth linear in between
+        a = math.exp(-w * h)
+        slope = (true[k + 1] - true[k]) / h
+        s = true[k + 1] - slope / w + (s - true[k] + slope / w) * a
+        expected.append(s)
+    np.testing.assert_allclose(sensed, expected, rtol=0, atol=1e-6 * np.max(np.abs(true)))
+    assert sensed[int(1 / (w * h))] < 0.7 * true[int(1 / (w * h))]  # one time constant: about 63 %
