@@ -78,6 +78,8 @@ TORQUE_SENSOR = "tau_h{}_sensor"  # per joint, after the accumulators
 SHARED = ("dt", "b_visc", "F_coulomb", "v_coulomb", "h_wall", "k_stop", "b_stop", "tau_valve", "dPs", "r_lam",
           "dA_valve", "asym_valve", "curv_valve", "lap_valve", "b_valve", "m_valve", "A_leak_12", "A_leak_1",
           "A_leak_2", "f_pressure")
+# the amplifier's person, wall, load mismatch and Fh sensor are not a cylinder's (the leg's own f_force is
+# its joint torque sensors' bandwidth, below)
 FIXED = {"dM": 0.0, "k_h": 0.0, "b_h": 0.0, "x_wall": 1.0, "k_wall": 0.0, "b_wall": 0.0, "f_force": 0.0}
 UNIT_MASS = 1.0  # kg: the cylinder's "load", so its acceleration output is the net piston force in N
 
@@ -226,7 +228,7 @@ def rhs_function(model) -> ca.Function:
     D_g = -P_g - dE_g
 
     tau = ca.mtimes(B, F) + tau_h + ca.mtimes(Jf.T, F_g + F_ext) - ca.mtimes(C, qd) - g
-    qdd = ca.solve(M, tau)
+    qdd = mechanism.cholesky_solve(M, tau)  # M + M_pist is symmetric positive definite
     T_kin, V_pot = lin["leg_energy"](q, qd, m_p)
     E_mech = T_kin + 0.5 * p["m_pist"] * ca.sumsqr(r * qd) + V_pot
 
