@@ -251,6 +251,82 @@ def fused_selects(instructions: dict[int, tuple], uses: dict[int, int]) -> tuple
     return fused, dropped
 
 
+# Weights of the operations when deciding whether a branch of a select is worth a real branch:
+# a libm call costs tens of instructions, a division or square root several, the rest one.
+_BRANCH_WEIGHTS = {"transcendental": 20, "div": 4, "sqrt": 4}
+# A side of a select whose own work weighs at least this is computed only when taken (an ``if``
+# in the C); lighter sides stay branch-free selects (a mispredicted branch costs more than they do).
+LAZY_BRANCH_WEIGHT = 40
+
+
+def _weight(op) -> int:
+    category = _OPS.get(op, (None, ""))[0]
+    return _BRANCH_WEIGHTS.get(category, 1) if category else 0
+
+
+def lazy_regions(instructions: dict[int, tuple], fused: dict[int, tuple], dropped: set[int],
+                 threshold: int = LAZY_BRANCH_WEIGHT) -> tuple[dict[int, tuple | None], set[tuple]]:
+    """Where each value is computed: in the main line (``None``) or inside a side of a select.
+
+    A side ``(k, 0)`` / ``(k, 1)`` of the fused select ``k = c ? a : b`` holds the values that only
+    that side needs: each value is placed in the innermost side containing all its uses (the least
+    common ancestor of the sides of its uses; the sides form a tree, a side's parent is where its
+    select is). Sides whose work (nested sides included) weighs less than ``threshold``
+    (:func:`_weight`) are merged into their parent. Returns the placement of every emitted value and
+    the set of sides that stay (each becomes an ``if``/``else`` block around its select). The values
+    are the same as in the main line: a value skipped is one no output uses on the path taken.
+    """
+    parent: dict[tuple, tuple | None] = {}
+    depth: dict[tuple | None, int] = {None: 0}
+    uses: dict[int, list] = {}
+    place: dict[int, tuple | None] = {}
+
+    def common(a, b):
+        while depth[a] > depth[b]:
+            a = parent[a]
+        while depth[b] > depth[a]:
+            b = parent[b]
+        while a != b:
+            a, b = parent[a], parent[b]
+        return a
+
+    for k in reversed(list(instructions)):
+        if k in dropped:
+            continue
+        op, args, _ = instructions[k]
+        here = None
+        if op != ca.OP_OUTPUT:
+            regions = uses.get(k, [])
+            here = regions[0] if regions else None
+            for r in regions[1:]:
+                here = common(here, r)
+        place[k] = here
+        if k in fused:
+            c, a, b = fused[k]
+            for side in ((k, 0), (k, 1)):
+                parent[side] = here
+                depth[side] = depth[here] + 1
+            for v, r in ((c, here), (a, (k, 0)), (b, (k, 1))):
+                uses.setdefault(v, []).append(r)
+        else:
+            for v in args:
+                uses.setdefault(v, []).append(here)
+    total: dict[tuple, int] = {side: 0 for side in parent}
+    for k, r in place.items():
+        w = _weight(instructions[k][0])
+        while r is not None:
+            total[r] += w
+            r = parent[r]
+    kept = {side for side, w in total.items() if w >= threshold}
+
+    def effective(r):
+        while r is not None and r not in kept:
+            r = parent[r]
+        return r
+
+    return {k: effective(r) for k, r in place.items()}, kept
+
+
 def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: str,
                         storage: str = "") -> EmittedFunction:
     """Straight-line C for ``f`` in single assignment, with each ``if_else`` as one select.
@@ -260,7 +336,10 @@ def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: 
     ``(c ? a : 0) + (!c ? b : 0)`` becomes ``c ? a : b`` (:func:`fused_selects`). The value is the
     same except that a zero result keeps its sign (``-0 + 0`` is ``+0``): the emitted functions are
     the same numbers as :func:`emit_function` gives, for every input
-    (tests/test_firmware.py::test_fused_emission_gives_the_same_numbers).
+    (tests/test_firmware.py::test_fused_emission_gives_the_same_numbers). A side of a select with
+    enough work of its own (:func:`lazy_regions`: a Newton iteration only a fall-back needs, a
+    libm call only one branch uses) is computed inside an ``if``, only when it is taken, instead of
+    on every call as CasADi's expansion would.
     """
     in_off, out_off, names = _layout(f, flavour)
     real = flavour.real
@@ -287,29 +366,49 @@ def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: 
             uses[a] = uses.get(a, 0) + 1
     fused, dropped = fused_selects(instructions, uses)
     truth = {k for k, (op, _, _) in instructions.items() if op in _TRUTH_RESULTS}
+    place, kept = lazy_regions(instructions, fused, dropped)
+    members: dict[tuple | None, list[int]] = {}
+    for k in instructions:
+        if k not in dropped:
+            members.setdefault(place[k], []).append(k)
 
     def operand(value: int, as_truth: bool = False) -> str:
         return f"w{value}" if as_truth or value not in truth else f"({real})w{value}"
 
     lines, reals, ints = [], [], []
-    for k, (op, args, extra) in instructions.items():
-        if k in dropped:
-            continue
-        if op == ca.OP_OUTPUT:
-            lines.append(f"  out[{extra}] = {operand(args[0])};")
-            continue
-        if op == ca.OP_INPUT:
-            text = f"in[{extra}]"
-        elif op == ca.OP_CONST:
-            text = flavour.literal(extra)
-        elif k in fused:
-            c, a, b = fused[k]
-            text = f"{operand(c, True)} ? {operand(a)} : {operand(b)}"
-        else:
-            tested = _TRUTH_OPERANDS.get(op, ())
-            text = _OPS[op][1].format(*[operand(v, i in tested) for i, v in enumerate(args)], **names)
-        (ints if k in truth else reals).append(f"w{k}")
-        lines.append(f"  w{k} = {text};")
+
+    def emit(region, indent: str) -> None:
+        for k in members.get(region, ()):
+            op, args, extra = instructions[k]
+            if op == ca.OP_OUTPUT:
+                lines.append(f"{indent}out[{extra}] = {operand(args[0])};")
+                continue
+            (ints if k in truth else reals).append(f"w{k}")
+            if k in fused and ((k, 0) in kept or (k, 1) in kept):
+                c, a, b = fused[k]
+                lines.append(f"{indent}if ({operand(c, True)}) {{")
+                emit((k, 0), indent + "  ")
+                lines.append(f"{indent}  w{k} = {operand(a)};")
+                lines.append(f"{indent}}} else {{")
+                emit((k, 1), indent + "  ")
+                lines.append(f"{indent}  w{k} = {operand(b)};")
+                lines.append(f"{indent}}}")
+                continue
+            if op == ca.OP_INPUT:
+                text = f"in[{extra}]"
+            elif op == ca.OP_CONST:
+                text = flavour.literal(extra)
+            elif k in fused:
+                c, a, b = fused[k]
+                text = f"{operand(c, True)} ? {operand(a)} : {operand(b)}"
+            else:
+                tested = _TRUTH_OPERANDS.get(op, ())
+                text = _OPS[op][1].format(*[operand(v, i in tested) for i, v in enumerate(args)], **names)
+            lines.append(f"{indent}w{k} = {text};")
+
+    emit(None, "  ")
+    reals.sort(key=lambda v: int(v[1:]))
+    ints.sort(key=lambda v: int(v[1:]))
     decl = []
     for kind, variables in ((real, reals), ("int", ints)):
         for j in range(0, len(variables), 12):

@@ -19,10 +19,11 @@ The left side falls strictly from +inf to -inf on ``delta in (-y1, y2)``, so the
   envelope (a chamber near vacuum against a large ``G``); there ``B + sqrt(.)`` cancels, and the same
   sum is written ``-4 G c/(sqrt(.) - B)`` (both branches finite everywhere, see
   :func:`isothermal_offset`). Proved by tests/test_equilibrium.py::test_isothermal_root_*.
-- adiabatic [R]: no closed form. Newton on the singularity-free form
+- adiabatic [R]: no closed form. Halley's method (cubic; each step one log and one exp per chamber,
+  like Newton's) on the singularity-free form
   ``r(delta) = a (1+z2)^gamma - (b + G (1+z2)^gamma)(1+z1)^gamma`` (``r`` has the sign of the force
   balance on the open stroke, so a sign test keeps a bracket), started from ``delta_iso/gamma``,
-  bracketed in ``[-y1, y2]``, bisecting whenever the Newton point leaves the bracket, with a fixed
+  bracketed in ``[-y1, y2]``, bisecting whenever the Halley point leaves the bracket, with a fixed
   number of iterations so it emits as straight-line C. tests/test_equilibrium.py proves the
   tolerance :data:`ADIABATIC_TOLERANCE` over the envelope :data:`ENVELOPE` on the generated C.
 
@@ -37,10 +38,10 @@ from .actuator import Cylinder
 from .chamber import polytropic_index
 from .gas import Gas
 
-# Newton iterations of the adiabatic root. With fewer, the worst case of the envelope below
+# Halley iterations of the adiabatic root. With fewer, the worst case of the envelope below
 # (a chamber near vacuum asked for a force it can only give almost fully compressed) is not yet
-# converged; tests/test_equilibrium.py::test_adiabatic_root_converges_on_the_envelope shows both.
-ADIABATIC_ITERATIONS = 8
+# converged; tests/test_equilibrium.py::test_the_iteration_count_is_needed_and_enough shows both.
+ADIABATIC_ITERATIONS = 5
 # Proved bound on |delta - delta_exact| (m) over ENVELOPE, on the generated double C.
 ADIABATIC_TOLERANCE = 1e-14
 # The envelope the root is proved on: chamber pressures (Pa) from near vacuum to the supply
@@ -48,12 +49,12 @@ ADIABATIC_TOLERANCE = 1e-14
 # ends, and desired forces up to the force of chamber 1 at 1.25 Ps.
 ENVELOPE = {"P_min": 1.0e3, "P_max_over_Ps": 1.0, "F_max_over_Ps_A1": 1.25}
 
-# Smallest volume ratio 1 + z the Newton evaluates: keeps log() and the quotient in the slope
+# Smallest volume ratio 1 + z the iteration evaluates: keeps log() and the quotient in the slope
 # finite at the bracket ends (representable in float32 too). Roots in the envelope have
 # 1 + z > 1e-4, far above it.
 _MIN_VOLUME_RATIO = 1e-30
-# Newton's slope r' is negative near the root; where it is not, the Newton point is useless and
-# the step bisects. Clamping r' below -_FLAT_SLOPE keeps r/r' finite (also in float32).
+# The slope r' is negative near the root; where it is not, the Halley point is useless and the
+# step bisects. Clamping r' below -_FLAT_SLOPE keeps r/r' finite (also in float32).
 _FLAT_SLOPE = 1e-30
 
 
@@ -89,37 +90,49 @@ def _iso_offset_casadi(a, b, G, y1, y2):
 
 
 def adiabatic_residual(delta, a, b, G, y1, y2, gamma):
-    """``(r, dr/ddelta)`` of ``r = a w2 - (b + G w2) w1``, ``w_i = (1 + z_i)^gamma`` (CasADi) [R]."""
+    """``(r, dr/ddelta, d2r/ddelta2)`` of ``r = a w2 - (b + G w2) w1``, ``w_i = (1 + z_i)^gamma`` (CasADi) [R].
+
+    With ``v1 = 1 + delta/y1``, ``v2 = 1 - delta/y2``: ``w1' = gamma w1 q1``, ``w2' = gamma w2 q2``,
+    ``q1 = 1/(v1 y1)``, ``q2 = -1/(v2 y2)``, and ``w_i'' = (gamma - 1) w_i' q_i`` (one log and one exp
+    per chamber give all three)."""
     v1 = ca.fmax(1 + delta / y1, _MIN_VOLUME_RATIO)
     v2 = ca.fmax(1 - delta / y2, _MIN_VOLUME_RATIO)
     w1 = ca.exp(gamma * ca.log(v1))
     w2 = ca.exp(gamma * ca.log(v2))
-    dw1 = gamma * w1 / (v1 * y1)  # d w1 / d delta
-    dw2 = -gamma * w2 / (v2 * y2)
+    q1, q2 = 1 / (v1 * y1), -1 / (v2 * y2)
+    dw1, dw2 = gamma * w1 * q1, gamma * w2 * q2  # d w_i / d delta
+    ddw1, ddw2 = (gamma - 1) * dw1 * q1, (gamma - 1) * dw2 * q2
     s = b + G * w2
     r = a * w2 - s * w1
     dr = (a - G * w1) * dw2 - s * dw1
-    return r, dr
+    ddr = a * ddw2 - b * ddw1 - G * (ddw1 * w2 + 2 * dw1 * dw2 + w1 * ddw2)
+    return r, dr, ddr
 
 
 def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATIONS):
-    """Adiabatic root ``delta`` by bracketed, safeguarded Newton with a fixed count (CasADi SX) [R].
+    """Adiabatic root ``delta`` by bracketed, safeguarded Halley steps with a fixed count (CasADi SX) [R].
 
-    Each step: evaluate ``r`` at ``delta``; ``r > 0`` means ``delta`` lies left of the root, so it
-    replaces the lower end of the bracket, otherwise the upper; the Newton point
-    ``delta - r/r'`` is taken if it lies in the (closed) bracket, else the bracket's midpoint.
+    Each step: evaluate ``r, r', r''`` at ``delta``; ``r > 0`` means ``delta`` lies left of the root,
+    so it replaces the lower end of the bracket, otherwise the upper; the Halley point
+    ``delta - q/(1 - t)``, ``q = r/r'``, ``t = q r''/(2 r')`` (cubic convergence, the same log and exp
+    per chamber as a Newton step) is taken if it lies in the (closed) bracket, else the bracket's
+    midpoint. ``t <= 1/2`` keeps the step within twice Newton's, with its sign (Halley's method in
+    the ``1 - t`` form, e.g. Traub, *Iterative Methods for the Solution of Equations*, 1964).
     """
     gamma = float(gamma)
     lo, hi = -y1, y2
     delta = _iso_offset_casadi(a, b, G, y1, y2) / gamma
     for _ in range(iterations):
-        r, dr = adiabatic_residual(delta, a, b, G, y1, y2, gamma)
+        r, dr, ddr = adiabatic_residual(delta, a, b, G, y1, y2, gamma)
         left = r > 0
         lo = ca.if_else(left, delta, lo)
         hi = ca.if_else(left, hi, delta)
-        newton = delta - r / ca.fmin(dr, -_FLAT_SLOPE)
-        inside = ca.logic_and(newton >= lo, newton <= hi)
-        delta = ca.if_else(inside, newton, 0.5 * (lo + hi))
+        slope = ca.fmin(dr, -_FLAT_SLOPE)
+        q = r / slope
+        t = ca.fmin(0.5 * q * ddr / slope, 0.5)
+        halley = delta - q / (1 - t)
+        inside = ca.logic_and(halley >= lo, halley <= hi)
+        delta = ca.if_else(inside, halley, 0.5 * (lo + hi))
     return delta
 
 
@@ -132,7 +145,7 @@ def equilibrium_offset(x, P1, P2, G, cyl: Cylinder, process: str, gas: Gas,
     ``"adiabatic"``. ``G = Po Ap`` gives the equilibrium ``xbar = x + delta`` [S 3.85, 3.90];
     ``G = Po Ap + Fad`` the virtual position ``x_d = x + delta`` of §5 / §6.2. Returns SX ``delta``
     (m), strictly inside ``(-y1, y2)`` with ``y1 = L1o + x``, ``y2 = L2o - x``. The isothermal root is
-    closed form; the adiabatic one takes ``iterations`` Newton steps (the default is proved to
+    closed form; the adiabatic one takes ``iterations`` Halley steps (the default is proved to
     :data:`ADIABATIC_TOLERANCE` m over :data:`ENVELOPE`). Pressures after the move:
     ``P_i (1 + z_i)^-n`` (:func:`reference_pressures`).
     """

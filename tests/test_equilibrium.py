@@ -3,7 +3,8 @@
 - the generated C's ``xbar`` and ``x_d`` equal the bisection root of the printed force balance to
   ADIABATIC_TOLERANCE on a dense grid of the envelope (1 kPa..Ps in each chamber, the whole stroke
   with both ends, forces +-1.25 Ps A1), for both models;
-- ADIABATIC_ITERATIONS is needed: one Newton step fewer misses the tolerance on the same envelope;
+- ADIABATIC_ITERATIONS is needed: one Halley step fewer misses the tolerance on the same envelope;
+  the controller's ROOT_ITERATIONS likewise on the controller's envelope (derive/hpa.py);
 - the isothermal closed form, on both of its branches (``B < 0`` occurs in the envelope), and at
   ``G = 0`` (a through rod, or ``Fad = -Po Ap``).
 """
@@ -50,7 +51,26 @@ def test_the_iteration_count_is_needed_and_enough():
     assert np.max(_envelope_errors(ADIABATIC_ITERATIONS - 1)) > ADIABATIC_TOLERANCE
 
 
-def test_adiabatic_newton_is_finite_with_finite_gradient_at_the_stroke_ends():
+def _controller_envelope_errors(iterations, n=200000):
+    """|x + delta - root| on random points of the controller's envelope (derive/hpa.py ROOT_ITERATIONS):
+    chambers 0.8-6.5 bar, the stroke and 5 % beyond either end, |Fad| <= 600 N."""
+    ctx = ob.context("hpa_adb")
+    rng = np.random.default_rng(17)
+    x = rng.uniform(-0.05, 1.05, n) * ctx.stroke
+    P1, P2 = rng.uniform(0.8e5, 6.5e5, n), rng.uniform(0.8e5, 6.5e5, n)
+    G = ctx.Po * ctx.Ap + rng.uniform(-600.0, 600.0, n)
+    delta = np.asarray(_offset_function("adiabatic", iterations).map(n)(x, P1, P2, G)).ravel()
+    return np.abs(x + delta - ob.force_balance_root(ctx, x, P1, P2, G))
+
+
+def test_the_controller_iteration_count_is_needed_and_enough():
+    from derive.hpa import ROOT_ITERATIONS
+
+    assert np.max(_controller_envelope_errors(ROOT_ITERATIONS)) <= ADIABATIC_TOLERANCE
+    assert np.max(_controller_envelope_errors(ROOT_ITERATIONS - 1)) > ADIABATIC_TOLERANCE
+
+
+def test_adiabatic_halley_is_finite_with_finite_gradient_at_the_stroke_ends():
     f = _offset_function("adiabatic", ADIABATIC_ITERATIONS)
     x, P1, P2, G = (ca.SX.sym(n) for n in ("x", "P1", "P2", "G"))
     J = ca.Function("J", [x, P1, P2, G], [ca.jacobian(f(x, P1, P2, G), ca.vertcat(x, P1, P2, G))])
