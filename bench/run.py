@@ -619,6 +619,33 @@ def _model_names(generated_dir: Path) -> list[str]:
     return sorted(p.name for p in Path(generated_dir).glob("*") if (p / "manifest.json").exists())
 
 
+_INLINED: dict[str, dict] = {}
+
+
+FLOOR_FUNCTIONS = ("controller_step", )  # functions whose libm throughput floor is measured
+
+
+def _comparator_spec(model, specs: dict, name: str):
+    """The spec the CasADi and sympy comparators are built from: ``specs[name]``, or where its SX
+    function calls a ``never_inline`` function (the shared Halley step of derive/equilibrium.py,
+    which the generated C calls as one static function) the same function built with that step
+    inlined, as a CasADi user writing the iteration would have it; the values are the same."""
+    import casadi as ca
+
+    from derive.catalog import functions_for
+    from derive.equilibrium import inlined_steps
+
+    f = specs[name].casadi_function()
+    if not any(f.instruction_id(k) == ca.OP_CALL for k in range(f.n_instructions())):
+        return specs[name]
+    if model.name not in _INLINED:
+        with inlined_steps():
+            _INLINED[model.name] = {s.name: s for s in functions_for(model)}
+            for s in _INLINED[model.name].values():
+                s.casadi_function()  # built (and cached) while the step is inlined
+    return _INLINED[model.name][name]
+
+
 def run(quick: bool = False, models: list[str] | None = None, only: list[str] | None = None,
         out: Path | None = RESULTS_PATH, log=sys.stderr, with_loop: bool = True,
         with_generate: bool = True, generated_dir: Path | None = None) -> dict:
@@ -667,7 +694,7 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
             light = quick and name not in REQUIRED and not only  # loop functions: C time only in --quick
             methods = ("c", "runtime") if light else METHODS
             t0 = time.perf_counter()
-            b = FunctionBench(compiled, model, specs[name], settings, harness, rng, methods)
+            b = FunctionBench(compiled, model, _comparator_spec(model, specs, name), settings, harness, rng, methods)
             agreement, nonfinite = b.agreement()
             t1 = time.perf_counter()
             figures, ratios, spread = time_methods(b, settings)
@@ -694,6 +721,13 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
         phases[f"{model_name}_callgrind_s"] = time.perf_counter() - t0
         for b in benches:
             results["functions"][f"{model_name}/{b.name}"]["c_instructions"] = counts.get(b.name)
+            if b.name in FLOOR_FUNCTIONS:  # the libm throughput floor (bench/floor.py)
+                from .floor import libm_floor
+
+                t0 = time.perf_counter()
+                results["functions"][f"{model_name}/{b.name}"]["libm_floor"] = libm_floor(
+                    compiled, b.symbol, b.points, b.n_in, b.n_out, harness, settings.rounds, settings.block_s)
+                phases[f"{model_name}/{b.name}_floor_s"] = time.perf_counter() - t0
     model_names = models or _model_names(generated_dir)
     phases["functions_s"] = time.perf_counter() - t_start
     t0 = time.perf_counter()
@@ -747,9 +781,12 @@ def check_targets(results: dict) -> list[dict]:
             r["ratios"]["casadi_vm_map_over_c"] if ok else None, 10.0, True, "ratio of least times over the same rounds")
         add(f"{m}/controller_step: C vs scalar lambdify, x faster",
             r["ratios"]["lambdify_over_c"] if ok else None, 100.0, True, "ratio of least times over the same rounds")
-        limit = 6000.0 if results["machine"].get("design_process", {}).get(m) == "adiabatic" else 3000.0
+        limit = 3000.0 if results["machine"].get("design_process", {}).get(m) == "adiabatic" else 1800.0
         add(f"{m}/controller_step: x86 instructions per call", r.get("c_instructions") if ok else None,
             limit, False, "callgrind")
+        floor = r.get("libm_floor") if ok else None
+        add(f"{m}/controller_step: C over its libm throughput floor", floor["ratio"] if floor else None, 1.5, False,
+            "bench/floor.py: least times over the same rounds")
     loop = results.get("loop", {})
     add("runtime overhead per control step, us", loop.get("overhead_us_per_step"), 5.0, False, "perf_counter")
     add("closed-loop simulation, x real time", loop.get("realtime_factor"), 100.0, True, "perf_counter")
@@ -810,8 +847,8 @@ def format_table(results: dict) -> str:
         lines.append(f"  {t['target']:<62} {_fmt(t['measured']):>9} {rel} {_fmt(t['limit']):<6} {mark}")
     if any(t["met"] is False for t in results.get("targets", [])):
         lines.append("  a missed target's measured cause and what would fix it: docs/performance.md, "
-                     "'Where the time goes' (the adiabatic controller_step is half libm: 69 calls, 40 in its "
-                     "two Newton roots)")
+                     "'Where the time goes' (the controller steps: the body's guards and the dependent chain of "
+                     "the adiabatic roots' libm calls, against a floor of the libm calls alone)")
     m = results["machine"]
     lines.append("")
     lines.append(f"machine: {m['cpu']}, {m['cores']} cores, load {m['load_average_start'][0]:.2f} -> "

@@ -139,8 +139,16 @@ def to_sympy(f: ca.Function, input_symbols: list[list[sp.Symbol]] | None = None)
             n, name = f.nnz_in(i), f.name_in(i)
             input_symbols.append([sp.Symbol(name, real=True)] if n == 1
                                  else [sp.Symbol(f"{name}_{k}", real=True) for k in range(n)])
-    outputs = [[sp.Integer(0)] * f.nnz_out(i) for i in range(f.n_out())]
     assignments: list[tuple[sp.Symbol, sp.Basic]] = []
+    outputs = _translate(f, input_symbols, assignments)
+    return SympyProgram(input_symbols, outputs, assignments)
+
+
+def _translate(f: ca.Function, input_symbols, assignments) -> list[list[sp.Basic]]:
+    """Output expressions of ``f`` over ``input_symbols``; intermediate symbols go to ``assignments``
+    (shared with the callers, so a called function's symbols do not clash with theirs)."""
+    outputs = [[sp.Integer(0)] * f.nnz_out(i) for i in range(f.n_out())]
+    table = None
 
     def atomic(slot: _Slot) -> sp.Basic:
         """The slot's number as a symbol or a number, binding it to a new symbol if need be."""
@@ -157,6 +165,21 @@ def to_sympy(f: ca.Function, input_symbols: list[list[sp.Symbol]] | None = None)
         op = f.instruction_id(k)
         ins = f.instruction_input(k)
         outs = f.instruction_output(k)
+        if op == ca.OP_CALL:  # a never_inline function (derive/equilibrium.py's Halley step): its expressions
+            from derive.emit_c import _callee, callees
+
+            table = callees(f) if table is None else table
+            g = _callee(f, k, table)
+            args, groups = [atomic(work[i]) for i in ins], []
+            for i in range(g.n_in()):
+                groups.append(args[:g.nnz_in(i)])
+                args = args[g.nnz_in(i):]
+            results = [e for group in _translate(g, groups, assignments) for e in group]
+            for slot, value in zip(outs, results):
+                if slot >= 0:
+                    work[slot] = _Slot(number=value)
+                    atomic(work[slot])
+            continue
         if op == ca.OP_INPUT:
             work[outs[0]] = _Slot(number=input_symbols[ins[0]][ins[1]])
         elif op == ca.OP_OUTPUT:
@@ -182,7 +205,7 @@ def to_sympy(f: ca.Function, input_symbols: list[list[sp.Symbol]] | None = None)
             raise ReverseTranslationError(f"{f.name()}: CasADi operation {op} has no sympy translation")
         if uses.get(k, 0) > 1 and (op in _NUMERIC or op == ca.OP_IF_ELSE_ZERO):
             atomic(work[outs[0]])  # read more than once: bind it once, as CSE would
-    return SympyProgram(input_symbols, outputs, assignments)
+    return outputs
 
 
 def _use_counts(f: ca.Function) -> dict[int, int]:
@@ -196,7 +219,8 @@ def _use_counts(f: ca.Function) -> dict[int, int]:
             for i in ins:
                 uses[writer[i]] = uses.get(writer[i], 0) + 1
         if op != ca.OP_OUTPUT:
-            writer[f.instruction_output(k)[0]] = k
+            for slot in f.instruction_output(k) if op == ca.OP_CALL else f.instruction_output(k)[:1]:
+                writer[slot] = k
     return uses
 
 

@@ -18,7 +18,7 @@ controller step takes 11 % fewer instructions, 6312 -> 5604 under callgrind (doc
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -101,14 +101,77 @@ class EmittedFunction:
     body: str
     operations: dict[str, int]
     n_work: int
+    # static C functions the body calls (CasADi calls of ``never_inline`` functions): C name -> body,
+    # to be placed before it in the same translation unit (the same name always has the same body)
+    helpers: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def source(self) -> str:
+        """The helpers, then the function: C that compiles on its own (after ``#include <math.h>``)."""
+        return "".join(text + "\n" for text in self.helpers.values()) + self.body
+
+
+def callees(f: ca.Function) -> dict[tuple[int, int], ca.Function]:
+    """The functions ``f``'s SX algorithm calls (``OP_CALL``), keyed by ``(nnz in, nnz out)``.
+
+    An SX call instruction lists the nonzeros of the callee's inputs and outputs but not its name;
+    the sizes identify it, so two callees of one function must differ in them."""
+    out: dict[tuple[int, int], ca.Function] = {}
+    for name in f.get_function():
+        g = f.get_function(name)
+        key = (g.nnz_in(), g.nnz_out())
+        if key in out:
+            raise NotImplementedError(f"{f.name()}: calls {out[key].name()} and {name} of the same sizes")
+        out[key] = g
+    return out
+
+
+def _callee(f: ca.Function, k: int, table: dict) -> ca.Function:
+    key = (len(f.instruction_input(k)), len(f.instruction_output(k)))
+    if key not in table:
+        raise NotImplementedError(f"{f.name()}: instruction {k} calls a function of sizes {key} not found")
+    return table[key]
+
+
+def _call_statement(callee_c: str, real: str, k: int, args: list[str], outs: list[str | None],
+                    indent: str = "  ") -> list[str]:
+    """``{ real in_k[n], out_k[m]; in_k[i] = ...; callee(in_k, out_k); w = out_k[j]; }``."""
+    lines = [f"{indent}{{",
+             f"{indent}  {real} call{k}_in[{len(args)}], call{k}_out[{len(outs)}];"]
+    lines += [f"{indent}  call{k}_in[{i}] = {a};" for i, a in enumerate(args)]
+    lines.append(f"{indent}  (void){callee_c}(call{k}_in, call{k}_out);")
+    lines += [f"{indent}  {w} = call{k}_out[{j}];" for j, w in enumerate(outs) if w is not None]
+    lines.append(f"{indent}}}")
+    return lines
+
+
+def _emit_helpers(f: ca.Function, flavour: "Flavour", prefix: str) -> tuple[dict, dict[str, str]]:
+    """``(callee table, helpers)``: every callee of ``f`` emitted once as a static function."""
+    table = callees(f) if any(f.instruction_id(k) == ca.OP_CALL for k in range(f.n_instructions())) else {}
+    helpers: dict[str, str] = {}
+    for g in table.values():
+        emitted = emit_function(g, prefix + g.name(), flavour,
+                                f"/* {prefix + g.name()}: {g.name()} (called from the functions below) */",
+                                storage="static ", prefix=prefix)
+        helpers.update(emitted.helpers)
+        helpers[emitted.c_name] = emitted.body
+    return table, helpers
 
 
 def operation_count(f: ca.Function) -> dict[str, int]:
-    """Arithmetic operations of an SX function by category, plus their total."""
+    """Arithmetic operations of an SX function by category, plus their total (a call counts the
+    callee's operations)."""
     counts = {c: 0 for c in CATEGORIES}
+    table = None
     for k in range(f.n_instructions()):
         op = f.instruction_id(k)
         if op in (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_PARAMETER):
+            continue
+        if op == ca.OP_CALL:  # the callee's operations, once per call
+            table = callees(f) if table is None else table
+            inner = operation_count(_callee(f, k, table))
+            for c in CATEGORIES:
+                counts[c] += inner[c]
             continue
         if op not in _OPS:
             raise NotImplementedError(f"{f.name()}: CasADi operation {op} has no C template")
@@ -165,20 +228,26 @@ def emit_repeated(step: ca.Function, finish: ca.Function, c_name: str, flavour: 
     )
     step_ops, finish_ops = operation_count(step), operation_count(finish)
     ops = {k: step_ops[k] * repeat + finish_ops[k] for k in step_ops}
-    return EmittedFunction(c_name, body, ops, max(once.n_work, tail.n_work) + n_in)
+    return EmittedFunction(c_name, body, ops, max(once.n_work, tail.n_work) + n_in, {**once.helpers, **tail.helpers})
 
 
 def emit_function(f: ca.Function, c_name: str, flavour: Flavour, comment: str,
-                  storage: str = "") -> EmittedFunction:
-    """Straight-line C for the SX function ``f`` (dense inputs and outputs)."""
+                  storage: str = "", prefix: str | None = None) -> EmittedFunction:
+    """Straight-line C for the SX function ``f`` (dense inputs and outputs).
+
+    A call of a ``never_inline`` CasADi function becomes a call of a static C function
+    ``<prefix><callee name>`` (``prefix`` defaults to ``c_name + "_"``; one per translation unit
+    lets functions share it), returned in ``helpers``."""
     for i in range(f.n_in()):
         if not f.sparsity_in(i).is_dense():
             raise ValueError(f"{f.name()}: input {f.name_in(i)} must be dense")
     for i in range(f.n_out()):
         if not f.sparsity_out(i).is_dense():
             raise ValueError(f"{f.name()}: output {f.name_out(i)} must be dense")
+    prefix = c_name + "_" if prefix is None else prefix
     if flavour.fused_selects:
-        return emit_function_fused(f, c_name, flavour, comment, storage)
+        return emit_function_fused(f, c_name, flavour, comment, storage, prefix)
+    table, helpers = _emit_helpers(f, flavour, prefix)
     in_off, out_off, names = _layout(f, flavour)
     real = flavour.real
     lines = []
@@ -187,7 +256,12 @@ def emit_function(f: ca.Function, c_name: str, flavour: Flavour, comment: str,
         op = f.instruction_id(k)
         ins = f.instruction_input(k)
         outs = f.instruction_output(k)
-        if op == ca.OP_INPUT:
+        if op == ca.OP_CALL:
+            g = _callee(f, k, table)
+            lines += _call_statement(prefix + g.name(), real, k, [f"w{i}" for i in ins],
+                                     [f"w{o}" if o >= 0 else None for o in outs])
+            used.update(o for o in outs if o >= 0)
+        elif op == ca.OP_INPUT:
             lines.append(f"  w{outs[0]} = in[{in_off[ins[0]] + ins[1]}];")
             used.add(outs[0])
         elif op == ca.OP_OUTPUT:
@@ -212,7 +286,7 @@ def emit_function(f: ca.Function, c_name: str, flavour: Flavour, comment: str,
         f"{storage}int {c_name}(const {real} *in, {real} *out)\n{{\n"
         f"{decl}  (void)in;\n" + "\n".join(lines) + "\n  return 0;\n}\n"
     )
-    return EmittedFunction(c_name, body, operation_count(f), len(used))
+    return EmittedFunction(c_name, body, operation_count(f), len(used), helpers)
 
 
 # Operations whose result is a truth value (0 or 1): emitted into ``int`` variables.
@@ -265,7 +339,8 @@ def _weight(op) -> int:
 
 
 def lazy_regions(instructions: dict[int, tuple], fused: dict[int, tuple], dropped: set[int],
-                 threshold: int = LAZY_BRANCH_WEIGHT) -> tuple[dict[int, tuple | None], set[tuple]]:
+                 threshold: int = LAZY_BRANCH_WEIGHT, weights: dict[int, int] | None = None
+                 ) -> tuple[dict[int, tuple | None], set[tuple]]:
     """Where each value is computed: in the main line (``None``) or inside a side of a select.
 
     A side ``(k, 0)`` / ``(k, 1)`` of the fused select ``k = c ? a : b`` holds the values that only
@@ -273,7 +348,8 @@ def lazy_regions(instructions: dict[int, tuple], fused: dict[int, tuple], droppe
     common ancestor of the sides of its uses; the sides form a tree, a side's parent is where its
     select is). Sides whose work (nested sides included) weighs less than ``threshold``
     (:func:`_weight`) are merged into their parent. Returns the placement of every emitted value and
-    the set of sides that stay (each becomes an ``if``/``else`` block around its select). The values
+    the set of sides that stay (each becomes an ``if``/``else`` block around its select); ``weights``
+    overrides :func:`_weight` per value (a call weighs its callee's operations). The values
     are the same as in the main line: a value skipped is one no output uses on the path taken.
     """
     parent: dict[tuple, tuple | None] = {}
@@ -312,8 +388,9 @@ def lazy_regions(instructions: dict[int, tuple], fused: dict[int, tuple], droppe
             for v in args:
                 uses.setdefault(v, []).append(here)
     total: dict[tuple, int] = {side: 0 for side in parent}
+    weights = weights or {}
     for k, r in place.items():
-        w = _weight(instructions[k][0])
+        w = weights[k] if k in weights else _weight(instructions[k][0])
         while r is not None:
             total[r] += w
             r = parent[r]
@@ -327,8 +404,83 @@ def lazy_regions(instructions: dict[int, tuple], fused: dict[int, tuple], droppe
     return {k: effective(r) for k, r in place.items()}, kept
 
 
+def interleaved_calls(instructions: dict[int, tuple], fused: dict[int, tuple], place: dict, kept: set) -> list[int]:
+    """The main line (values placed in ``None``) in an order that interleaves independent calls.
+
+    Calls are ranked by their depth in the chain of calls that feed them (a root's first Halley
+    step 1, the next 2, ...). Each rank's calls are emitted together, the first rank first, each
+    just after the values it needs (its operand cone, those of the select sides it contains
+    included); the rest follow in CasADi's order. Two roots that do not depend on each other then
+    alternate step by step, so an out-of-order core overlaps their dependent chains (libm latency)
+    instead of running one after the other. Any order that respects the operands gives the same
+    values."""
+    main = [k for k in instructions if k in place and place[k] is None]
+    calls = [k for k in main if instructions[k][0] == ca.OP_CALL]
+    if len(calls) < 2:
+        return main
+    position = {k: i for i, k in enumerate(main)}
+    side_deps: dict[tuple, set[int]] = {}
+
+    def operands(k) -> tuple:
+        return fused[k] if k in fused else instructions[k][1]
+
+    for k in instructions:  # members of a side come before its select (topological order)
+        r = place.get(k)
+        if r is None or k not in place:
+            continue
+        deps = side_deps.setdefault(r, set())
+        deps.update(v for v in operands(k) if place.get(v, 0) is None)
+        if k in fused:
+            for side in ((k, 0), (k, 1)):
+                deps.update(side_deps.get(side, ()))
+
+    def needs(k) -> list[int]:
+        deps = {v for v in operands(k) if place.get(v, 0) is None}
+        if k in fused:
+            for side in ((k, 0), (k, 1)):
+                if side in kept:
+                    deps.update(side_deps.get(side, ()))
+        return sorted(deps, key=position.get, reverse=True)
+
+    rank: dict[int, int] = {}
+    for k in main:
+        r = max((rank.get(v, 0) for v in needs(k)), default=0)
+        rank[k] = r + (instructions[k][0] == ca.OP_CALL)
+    done: set[int] = set()
+    order: list[int] = []
+
+    def emit_cone(k) -> None:
+        stack = [(k, False)]
+        while stack:
+            v, expanded = stack.pop()
+            if v in done:
+                continue
+            if expanded:
+                done.add(v)
+                order.append(v)
+                continue
+            stack.append((v, True))
+            stack.extend((u, False) for u in needs(v) if u not in done)
+
+    for level in sorted({rank[k] for k in calls}):
+        for k in calls:
+            if rank[k] == level:
+                emit_cone(k)
+    for k in main:
+        emit_cone(k)
+    return order
+
+
+def _call_weight(g: ca.Function) -> int:
+    ops = operation_count(g)
+    return sum(ops[c] * _BRANCH_WEIGHTS.get(c, 1) for c in CATEGORIES)
+
+
+_CALL_OUTPUT = -1  # pseudo operation of the fused emitter: output ``extra`` of the call ``args[0]``
+
+
 def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: str,
-                        storage: str = "") -> EmittedFunction:
+                        storage: str = "", prefix: str | None = None) -> EmittedFunction:
     """Straight-line C for ``f`` in single assignment, with each ``if_else`` as one select.
 
     Every instruction result gets its own variable (CasADi reuses work slots; the C compiler
@@ -339,16 +491,32 @@ def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: 
     (tests/test_firmware.py::test_fused_emission_gives_the_same_numbers). A side of a select with
     enough work of its own (:func:`lazy_regions`: a Newton iteration only a fall-back needs, a
     libm call only one branch uses) is computed inside an ``if``, only when it is taken, instead of
-    on every call as CasADi's expansion would.
+    on every call as CasADi's expansion would. Independent calls (the two roots of the controller
+    step) are interleaved (:func:`interleaved_calls`).
     """
+    prefix = c_name + "_" if prefix is None else prefix
+    table, helpers = _emit_helpers(f, flavour, prefix)
     in_off, out_off, names = _layout(f, flavour)
     real = flavour.real
     latest: dict[int, int] = {}  # CasADi work slot -> the value (instruction) it holds
     slots: set[int] = set()
     instructions: dict[int, tuple] = {}  # value -> (op, argument values, input/output offset or constant)
+    weights: dict[int, int] = {}
+    next_value = f.n_instructions()  # values of call outputs are numbered after the instructions
     for k in range(f.n_instructions()):
         op = f.instruction_id(k)
         ins, outs = f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_CALL:
+            g = _callee(f, k, table)
+            instructions[k] = (op, tuple(latest[i] for i in ins), (prefix + g.name(), len(outs)))
+            weights[k] = _call_weight(g)
+            for j, slot in enumerate(outs):
+                if slot >= 0:
+                    instructions[next_value] = (_CALL_OUTPUT, (k, ), j)
+                    latest[slot] = next_value
+                    slots.add(slot)
+                    next_value += 1
+            continue
         if op == ca.OP_OUTPUT:
             instructions[k] = (op, (latest[ins[0]], ), out_off[outs[0]] + outs[1])
             continue
@@ -366,16 +534,22 @@ def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: 
             uses[a] = uses.get(a, 0) + 1
     fused, dropped = fused_selects(instructions, uses)
     truth = {k for k, (op, _, _) in instructions.items() if op in _TRUTH_RESULTS}
-    place, kept = lazy_regions(instructions, fused, dropped)
+    place, kept = lazy_regions(instructions, fused, dropped, weights=weights)
     members: dict[tuple | None, list[int]] = {}
     for k in instructions:
         if k not in dropped:
             members.setdefault(place[k], []).append(k)
+    members[None] = interleaved_calls(instructions, fused, place, kept)
 
     def operand(value: int, as_truth: bool = False) -> str:
         return f"w{value}" if as_truth or value not in truth else f"({real})w{value}"
 
     lines, reals, ints = [], [], []
+    arrays: dict[str, tuple[str, str]] = {}  # callee C name -> (array tag, declaration)
+    call_outputs: dict[int, list[tuple[int, int]]] = {}  # call -> its (value, output index)
+    for k, (op, args, extra) in instructions.items():
+        if op == _CALL_OUTPUT:
+            call_outputs.setdefault(args[0], []).append((k, extra))
 
     def emit(region, indent: str) -> None:
         for k in members.get(region, ()):
@@ -383,6 +557,20 @@ def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: 
             if op == ca.OP_OUTPUT:
                 lines.append(f"{indent}out[{extra}] = {operand(args[0])};")
                 continue
+            if op == ca.OP_CALL:  # one argument and result array per callee, reused by every call
+                callee_c, n_out = extra
+                if callee_c not in arrays:
+                    arrays[callee_c] = (f"call{len(arrays)}", f"call{len(arrays)}_in[{len(args)}], "
+                                        f"call{len(arrays)}_out[{n_out}]")
+                tag = arrays[callee_c][0]
+                lines.extend(f"{indent}{tag}_in[{i}] = {operand(v)};" for i, v in enumerate(args))
+                lines.append(f"{indent}(void){callee_c}({tag}_in, {tag}_out);")
+                for value, j in call_outputs.get(k, ()):  # read at once: the next call reuses the array
+                    reals.append(f"w{value}")
+                    lines.append(f"{indent}w{value} = {tag}_out[{j}];")
+                continue
+            if op == _CALL_OUTPUT:
+                continue  # with its call
             (ints if k in truth else reals).append(f"w{k}")
             if k in fused and ((k, 0) in kept or (k, 1) in kept):
                 c, a, b = fused[k]
@@ -410,7 +598,7 @@ def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: 
     reals.sort(key=lambda v: int(v[1:]))
     ints.sort(key=lambda v: int(v[1:]))
     decl = []
-    for kind, variables in ((real, reals), ("int", ints)):
+    for kind, variables in ((real, reals), ("int", ints), (real, [d for _, d in arrays.values()])):
         for j in range(0, len(variables), 12):
             decl.append(f"  {kind} " + ", ".join(variables[j:j + 12]) + ";\n")
     body = (
@@ -418,4 +606,4 @@ def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: 
         f"{storage}int {c_name}(const {real} *in, {real} *out)\n{{\n"
         + "".join(decl) + "  (void)in;\n" + "\n".join(lines) + "\n  return 0;\n}\n"
     )
-    return EmittedFunction(c_name, body, operation_count(f), len(slots))
+    return EmittedFunction(c_name, body, operation_count(f), len(slots), helpers)

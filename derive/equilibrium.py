@@ -31,6 +31,8 @@ Other modules import :func:`equilibrium_offset` (CasADi) and :func:`isothermal_o
 """
 from __future__ import annotations
 
+import contextlib
+
 import casadi as ca
 import sympy as sp
 
@@ -109,20 +111,39 @@ def adiabatic_residual(delta, a, b, G, y1, y2, gamma):
     return r, dr, ddr
 
 
-def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATIONS):
-    """Adiabatic root ``delta`` by bracketed, safeguarded Halley steps with a fixed count (CasADi SX) [R].
+_STEPS: dict[tuple[float, bool], ca.Function] = {}
+_INLINE = [False]
 
-    Each step: evaluate ``r, r', r''`` at ``delta``; ``r > 0`` means ``delta`` lies left of the root,
-    so it replaces the lower end of the bracket, otherwise the upper; the Halley point
-    ``delta - q/(1 - t)``, ``q = r/r'``, ``t = q r''/(2 r')`` (cubic convergence, the same log and exp
-    per chamber as a Newton step) is taken if it lies in the (closed) bracket, else the bracket's
-    midpoint. ``t <= 1/2`` keeps the step within twice Newton's, with its sign (Halley's method in
-    the ``1 - t`` form, e.g. Traub, *Iterative Methods for the Solution of Equations*, 1964).
-    """
-    gamma = float(gamma)
-    lo, hi = -y1, y2
-    delta = _iso_offset_casadi(a, b, G, y1, y2) / gamma
-    for _ in range(iterations):
+
+@contextlib.contextmanager
+def inlined_steps():
+    """Within this block :func:`halley_step` is an ordinary (inlined) CasADi function: roots built
+    here are the same iteration written as plain SX, what a CasADi user would have (the
+    benchmark's CasADi comparators, bench/run.py)."""
+    _INLINE.append(True)
+    try:
+        yield
+    finally:
+        _INLINE.pop()
+
+
+def halley_step(gamma: float) -> ca.Function:
+    """One bracketed, safeguarded Halley step ``[delta, lo, hi, a, b, G, y1, y2] -> [delta, lo, hi]``.
+
+    ``r > 0`` means ``delta`` lies left of the root, so it replaces the lower end of the bracket,
+    otherwise the upper; the Halley point ``delta - q/(1 - t)``, ``q = r/r'``, ``t = q r''/(2 r')``
+    (cubic convergence, the same log and exp per chamber as a Newton step) is taken if it lies in
+    the (closed) bracket, else the bracket's midpoint. ``t <= 1/2`` keeps the step within twice
+    Newton's, with its sign (Halley's method in the ``1 - t`` form, e.g. Traub, *Iterative Methods
+    for the Solution of Equations*, 1964).
+
+    A CasADi function that is never inlined: every step of every root calls it, so the emitted C
+    has one static function for the step instead of a copy per step (derive/emit_c.py; the
+    adiabatic controller's firmware text, docs/embedding.md). Cached per ``gamma``."""
+    gamma, inline = float(gamma), _INLINE[-1]
+    if (gamma, inline) not in _STEPS:
+        v = ca.SX.sym("v", 8)
+        delta, lo, hi, a, b, G, y1, y2 = (v[i] for i in range(8))
         r, dr, ddr = adiabatic_residual(delta, a, b, G, y1, y2, gamma)
         left = r > 0
         lo = ca.if_else(left, delta, lo)
@@ -133,6 +154,20 @@ def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATI
         halley = delta - q / (1 - t)
         inside = ca.logic_and(halley >= lo, halley <= hi)
         delta = ca.if_else(inside, halley, 0.5 * (lo + hi))
+        _STEPS[gamma, inline] = ca.Function("adiabatic_root_step", [v], [ca.vertcat(delta, lo, hi)],
+                                            {} if inline else {"never_inline": True})
+    return _STEPS[gamma, inline]
+
+
+def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATIONS):
+    """Adiabatic root ``delta``: ``iterations`` :func:`halley_step` calls from ``delta_iso/gamma`` in
+    the bracket ``[-y1, y2]`` (CasADi SX) [R]."""
+    step = halley_step(gamma)
+    lo, hi = -y1, y2
+    delta = _iso_offset_casadi(a, b, G, y1, y2) / float(gamma)
+    for _ in range(iterations):
+        out = step(ca.vertcat(delta, lo, hi, a, b, G, y1, y2))
+        delta, lo, hi = out[0], out[1], out[2]
     return delta
 
 

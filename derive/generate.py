@@ -150,6 +150,7 @@ def render(model: Model) -> dict[str, bytes]:
     for base, flavour, unit_specs in translation_units(model, specs):
         guard = f"PNEUPASS_{base.upper()}_H"
         bodies, counts, header_parts = [], [], []
+        helpers: dict[str, str] = {}  # static functions the unit's functions call, placed first
         for spec in unit_specs:
             f = built[spec.name]
             c_name = f"{base}_{spec.name}"
@@ -167,7 +168,10 @@ def render(model: Model) -> dict[str, bytes]:
             if spec.repeat > 1:
                 emitted = emit_repeated(f, finishes[spec.name], c_name, flavour, comment, spec.repeat)
             else:
-                emitted = emit_function(f, c_name, flavour, comment)
+                emitted = emit_function(f, c_name, flavour, comment, prefix=f"{base}_")
+            for name, text in emitted.helpers.items():
+                if helpers.setdefault(name, text) != text:
+                    raise RuntimeError(f"{base}: two different bodies for the helper {name}")
             bodies.append(emitted.body)
             counts.append((spec.name, ops["total"]))
             header_parts.append(_header_lines(spec, c_name, flavour.real, comment, emitted.n_work))
@@ -177,13 +181,14 @@ def render(model: Model) -> dict[str, bytes]:
                 "n_in": sum(p.size for p in spec.inputs), "n_out": sum(p.size for p in spec.outputs),
                 "n_work": emitted.n_work, "operations": ops, "repeat": spec.repeat, "emitted_in": {},
             })
-            entry["emitted_in"][flavour.real] = {"file": f"{base}.c", "symbol": c_name}
+            entry["emitted_in"][flavour.real] = {"file": f"{base}.c", "symbol": c_name,
+                                                 **({"helpers": sorted(emitted.helpers)} if emitted.helpers else {})}
             unit_files = sources.setdefault(flavour.real, [])
             if f"{base}.c" not in unit_files:
                 unit_files.append(f"{base}.c")
         what = "simulation-only C" if base.endswith("_sim") else "C"
         c_text = (_banner(model, flavour, ghash, counts, f"{what} source") + FINITE_MATH_GUARD
-                  + f'#include <math.h>\n#include "{base}.h"\n\n' + "\n".join(bodies))
+                  + f'#include <math.h>\n#include "{base}.h"\n\n' + "\n".join(list(helpers.values()) + bodies))
         h_text = (_banner(model, flavour, ghash, counts, f"{what} header")
                   + f"#ifndef {guard}\n#define {guard}\n\n#ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n"
                   + f'#define {base.upper()}_MODEL_HASH "{model.hash}"\n\n'

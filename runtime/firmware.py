@@ -81,8 +81,9 @@ FLOAT32_EPS = 2.0 ** -23  # spacing of float32 numbers at 1
 
 BUDGETS = {
     "max_rel_error": TOLERANCE,  # every output of every function
-    # text of the generated code a controller firmware links (FIRMWARE_LINK_SET, or the whole
-    # object for a model without a controller); the whole object is reported beside it
+    # text a controller firmware links: the generated functions of FIRMWARE_LINK_SET (or the whole
+    # object for a model without a controller), the static helpers they call, and the libm code
+    # the link takes (:func:`firmware_text`); the whole object is reported beside it
     "firmware_text_bytes": 16 * 1024,
     "stack_bytes": 1024,  # every function, -fstack-usage and measured on the target
     # instructions per call of the amplifier controller, by design process
@@ -525,9 +526,11 @@ def object_totals(obj: Path) -> dict[str, int]:
 
 
 def function_text_bytes(sizes: dict[str, int], c_name: str) -> int:
-    """Code and read-only data of one function (its own sections under -ffunction-sections)."""
+    """Code and read-only data of one function (its own sections under -ffunction-sections), with
+    the clones GCC makes of it (``.text.<name>.isra.0``, ``.constprop.0``, ``.part.0``)."""
     return sum(v for k, v in sizes.items()
-               if k in (f".text.{c_name}", f".rodata.{c_name}") or k.startswith(f".rodata.{c_name}."))
+               if k in (f".text.{c_name}", f".rodata.{c_name}") or k.startswith((f".rodata.{c_name}.",
+                                                                                  f".text.{c_name}.")))
 
 
 def stack_usage(su_file: Path) -> dict[str, tuple[int, str]]:
@@ -739,6 +742,10 @@ def firmware_report(model: str, functions: list[str] | None = None, folder: Path
         "build_folder": str(b.folder),
         "object": {"file": b.object_file.name, **totals,
                    "text_bytes_all_functions": {f: function_text_bytes(sizes, c) for f, c in b.c_names.items()},
+                   "helpers": {f["name"]: f["emitted_in"]["float"].get("helpers", [])
+                               for f in embedded_functions(manifest)},
+                   "helper_text_bytes": {h: function_text_bytes(sizes, h) for f in embedded_functions(manifest)
+                                         for h in f["emitted_in"]["float"].get("helpers", [])},
                    "stack_bytes_all_functions": {f: su[c][0] for f, c in b.c_names.items() if c in su},
                    "firmware_link_set": [f for f in FIRMWARE_LINK_SET if f in b.c_names]
                    if CONTROLLER in b.c_names else []},
@@ -767,11 +774,10 @@ def check_budgets(report: dict, design_process: str) -> dict:
     worst = None if any(e is None for e in errs) else max(errs, default=0.0)
     out["max_rel_error"] = {"limit": BUDGETS["max_rel_error"], "value": worst,
                             "ok": worst is not None and worst <= BUDGETS["max_rel_error"]}
-    text = report["object"]["text_bytes"]
-    linked = report["object"]["firmware_link_set"]
-    text = sum(report["object"]["text_bytes_all_functions"][f] for f in linked) if linked else text
-    out["firmware_text_bytes"] = {"limit": BUDGETS["firmware_text_bytes"], "value": text,
-                                  "functions": linked or "all", "ok": text <= BUDGETS["firmware_text_bytes"]}
+    text = firmware_text(report)
+    out["firmware_text_bytes"] = {"limit": BUDGETS["firmware_text_bytes"], "value": sum(text.values()),
+                                  "functions": report["object"]["firmware_link_set"] or "all", "parts": text,
+                                  "ok": sum(text.values()) <= BUDGETS["firmware_text_bytes"]}
     stack = max([f["stack_bytes"] for f in fns.values()] + [f["stack_bytes_measured"] for f in fns.values()]
                 + list(report["object"]["stack_bytes_all_functions"].values()), default=0)
     out["stack_bytes"] = {"limit": BUDGETS["stack_bytes"], "value": stack, "ok": stack <= BUDGETS["stack_bytes"]}
@@ -782,6 +788,25 @@ def check_budgets(report: dict, design_process: str) -> dict:
         n = fns[CONTROLLER]["instructions_max"]
         out["controller_step_instructions"] = {"limit": limit, "value": n, "ok": n <= limit}
     return out
+
+
+def firmware_text(report: dict) -> dict[str, int]:
+    """Bytes of text a controller firmware links, by part: ``functions`` (FIRMWARE_LINK_SET's own
+    sections, or the whole object without a controller), ``helpers`` (the static functions they
+    call, e.g. the shared Halley step of the adiabatic roots) and ``libm`` (the libm members the
+    harness link took, every one that some function of the object needs: at least what the
+    controller needs, exactly that when, as for the amplifiers, the controller calls every libm
+    function the object uses)."""
+    obj = report["object"]
+    linked = obj["firmware_link_set"]
+    if linked:
+        functions = sum(obj["text_bytes_all_functions"][f] for f in linked)
+        helpers = {h for f in linked for h in obj.get("helpers", {}).get(f, [])}
+        helper_bytes = sum(obj.get("helper_text_bytes", {}).get(h, 0) for h in helpers)
+    else:
+        functions, helper_bytes = obj["text_bytes"], 0  # the object's text includes its helpers
+    libm = report.get("linked_libraries", {}).get("libm.a", {}).get("bytes", 0)
+    return {"functions": functions, "helpers": helper_bytes, "libm": libm}
 
 
 def budgets_met(report: dict) -> bool:

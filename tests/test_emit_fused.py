@@ -49,8 +49,8 @@ def test_fused_emission_gives_the_same_numbers(model, specs, tmp_path):
     bodies, names = [], []
     for spec in embedded:
         f = spec.casadi_function()
-        bodies.append(emit_function(f, f"plain_{spec.name}", PLAIN_FLOAT, "/* plain */").body)
-        bodies.append(emit_function(f, f"fused_{spec.name}", FLOAT32, "/* fused */").body)
+        bodies.append(emit_function(f, f"plain_{spec.name}", PLAIN_FLOAT, "/* plain */").source)
+        bodies.append(emit_function(f, f"fused_{spec.name}", FLOAT32, "/* fused */").source)
         names.append(spec.name)
     lib = _compile(tmp_path, model.name, bodies)
     compared = 0
@@ -83,3 +83,70 @@ def test_fusion_shrinks_the_controller(specs):
     # most selects against zero were halves of an if_else; the rest are if_else(c, a, 0)
     assert fused.count(": 0.0e+00f)") < plain.count(": 0.0e+00f)") / 2
     assert fused.count("(!w") < plain.count("(!w") / 2  # the negated conditions go with them
+
+
+def _call(lib, name, values, n_out, kind=ctypes.c_double):
+    inp, out = (kind * len(values))(*values), (kind * n_out)()
+    getattr(lib, name)(inp, out)
+    return list(out)
+
+
+def test_a_heavy_select_side_is_computed_only_when_taken(tmp_path):
+    """derive/emit_c.py::lazy_regions: the side that needs libm calls goes inside an ``if``; a light
+    side stays a select; the numbers are those of the plain emission on both branches."""
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    heavy = ca.exp(y * ca.log(x)) + ca.exp(x * ca.log(y)) + ca.log1p(x * y)
+    f = ca.Function("f", [ca.vertcat(x, y)], [ca.vertcat(ca.if_else(x < y, heavy, x - y), ca.if_else(x < y, x * y, x + y))])
+    from derive.emit_c import DOUBLE
+
+    fused = emit_function(f, "lazy", DOUBLE, "/* f */").body
+    plain = emit_function(f, "plain", Flavour("", "double"), "/* f */").body
+    branch = fused[fused.index("if ("):]
+    assert branch.index("exp(") < branch.index("} else {"), fused  # the libm calls only when x < y
+    assert fused.count("if (") == 1, fused  # x*y vs x+y stays a select
+    lib = _compile(tmp_path, "lazy", [fused, plain])
+    for point in [(0.5, 2.0), (2.0, 0.5), (1.5, 1.5)]:
+        got, want = _call(lib, "lazy", point, 2), _call(lib, "plain", point, 2)
+        assert got == want == [float(v) for v in np.array(f(point)).ravel()], (point, got, want)
+
+
+def test_a_never_inline_function_is_one_static_helper(tmp_path):
+    """A CasADi call of a ``never_inline`` function becomes calls of one static C function, in both
+    emitters, with the numbers of the inlined SX."""
+    v = ca.SX.sym("v", 2)
+    g = ca.Function("g", [v], [ca.vertcat(ca.exp(v[0]) * v[1], v[0] - v[1])], {"never_inline": True})
+    x = ca.SX.sym("x", 3)
+    a = g(ca.vertcat(x[0], x[1]))
+    b = g(ca.vertcat(a[0], x[2]))
+    f = ca.Function("f", [x], [ca.vertcat(b[0] + a[1], b[1])])
+    from derive.emit_c import DOUBLE
+
+    sources = []
+    for flavour, name in ((DOUBLE, "fused"), (Flavour("", "double"), "plain")):
+        e = emit_function(f, name, flavour, "/* f */")
+        assert list(e.helpers) == [f"{name}_g"] and e.body.count(f"{name}_g(") == 2, e.source
+        assert e.operations["transcendental"] == 2  # the callee's operations, once per call
+        sources.append(e.source)
+    lib = _compile(tmp_path, "helper", sources)
+    point = (0.3, -1.2, 2.5)
+    want = [float(v) for v in np.array(f(point)).ravel()]
+    assert _call(lib, "fused", point, 2) == _call(lib, "plain", point, 2) == want
+
+
+def test_the_two_roots_of_the_adiabatic_step_are_interleaved():
+    """derive/emit_c.py::interleaved_calls on the committed C: the controller step's Halley steps
+    alternate between its two roots (each call's first argument is the first result of the call
+    two before it), so their dependent chains overlap."""
+    import re
+
+    from conftest import ROOT
+
+    text = (ROOT / "generated" / "hpa_adb" / "hpa_adb.c").read_text()
+    body = text[text.index("int hpa_adb_controller_step("):]
+    body = body[:body.index("\n}\n")]
+    calls = [m.start() for m in re.finditer(r"hpa_adb_adiabatic_root_step\(call0_in", body)]
+    assert len(calls) == 6, len(calls)
+    first_in = [re.findall(r"call0_in\[0\] = (w\d+);", body[:c])[-1] for c in calls]
+    first_out = [re.search(r"(w\d+) = call0_out\[0\];", body[c:]).group(1) for c in calls]
+    for i in range(2, 6):
+        assert first_in[i] == first_out[i - 2], (i, first_in, first_out)

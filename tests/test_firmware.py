@@ -70,9 +70,12 @@ def test_error_budget_on_every_output(report):
 
 def test_size_and_stack_budgets(report):
     obj = report["object"]
-    linked = obj["firmware_link_set"] or list(obj["text_bytes_all_functions"])
-    assert sum(obj["text_bytes_all_functions"][f] for f in linked) <= fw.BUDGETS["firmware_text_bytes"]
-    assert sum(obj["text_bytes_all_functions"].values()) <= obj["text_bytes"]
+    parts = fw.firmware_text(report)
+    assert sum(parts.values()) <= fw.BUDGETS["firmware_text_bytes"], parts
+    assert parts["libm"] > 0, "the object calls libm: its code must be counted"  # as report["undefined_symbols"] shows
+    assert sum(obj["text_bytes_all_functions"].values()) + sum(obj["helper_text_bytes"].values()) <= obj["text_bytes"]
+    for name, helpers in obj["helpers"].items():
+        assert all(obj["helper_text_bytes"][h] > 0 for h in helpers), name
     for name, f in report["functions"].items():
         assert 0 < f["text_bytes"], name
         assert f["stack_bytes"] <= fw.BUDGETS["stack_bytes"], name

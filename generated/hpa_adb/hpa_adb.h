@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: bd679a1edef35aff71626a05d4c847f816e6d307f48f9677777ea2eb9aa1f8d5
+ * generator hash: 84936b0e1ebb79f55b51d18187bd67898c86a110616bde785ae72eab15a83880
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -15,13 +15,13 @@
  *   chamber_port_effort               6
  *   chamber_exergy                   91
  *   chamber_flow_exergy              41
- *   actuator_energy                 476
- *   force_error_energy              479
+ *   actuator_energy                 481
+ *   force_error_energy              484
  *   actuator_exergy                 207
- *   port_gains                      924
- *   energy_rates                    807
- *   controller_init                 361
- *   controller_step                1774
+ *   port_gains                      934
+ *   energy_rates                    817
+ *   controller_init                 364
+ *   controller_step                1780
  *   design_flows                    177
  */
 /* ========================================================================================== */
@@ -164,10 +164,10 @@ int hpa_adb_chamber_flow_exergy(const double *in, double *out);
 /* hpa_adb_actuator_energy: stored work of both chambers against their equilibrium (bracketed Newton root). [S 3.85, 3.90-3.93]; root and W [R] tests/test_equilibrium.py, tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa)
  *   out: W (J), xbar (m), Pbar1 (Pa), Pbar2 (Pa)
- *   operations: 476 (add 125, mul 173, div 45, sqrt 1, transcendental 30, compare 62, select 40) */
+ *   operations: 481 (add 125, mul 173, div 45, sqrt 1, transcendental 30, compare 67, select 40) */
 #define HPA_ADB_ACTUATOR_ENERGY_N_IN 3
 #define HPA_ADB_ACTUATOR_ENERGY_N_OUT 4
-#define HPA_ADB_ACTUATOR_ENERGY_N_WORK 34  /* scalar temporaries on the stack */
+#define HPA_ADB_ACTUATOR_ENERGY_N_WORK 31  /* scalar temporaries on the stack */
 #define HPA_ADB_ACTUATOR_ENERGY_IN_X 0
 #define HPA_ADB_ACTUATOR_ENERGY_IN_P1 1
 #define HPA_ADB_ACTUATOR_ENERGY_IN_P2 2
@@ -180,10 +180,10 @@ int hpa_adb_actuator_energy(const double *in, double *out);
 /* hpa_adb_force_error_energy: force-error energy W_e and virtual position x_d (bracketed Newton root). [R] THEORY 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N)
  *   out: We (J), xd (m), P1d (Pa), P2d (Pa)
- *   operations: 479 (add 126, mul 175, div 45, sqrt 1, transcendental 30, compare 62, select 40) */
+ *   operations: 484 (add 126, mul 175, div 45, sqrt 1, transcendental 30, compare 67, select 40) */
 #define HPA_ADB_FORCE_ERROR_ENERGY_N_IN 4
 #define HPA_ADB_FORCE_ERROR_ENERGY_N_OUT 4
-#define HPA_ADB_FORCE_ERROR_ENERGY_N_WORK 34  /* scalar temporaries on the stack */
+#define HPA_ADB_FORCE_ERROR_ENERGY_N_WORK 31  /* scalar temporaries on the stack */
 #define HPA_ADB_FORCE_ERROR_ENERGY_IN_X 0
 #define HPA_ADB_FORCE_ERROR_ENERGY_IN_P1 1
 #define HPA_ADB_FORCE_ERROR_ENERGY_IN_P2 2
@@ -213,10 +213,10 @@ int hpa_adb_actuator_exergy(const double *in, double *out);
 /* hpa_adb_port_gains: air power per unit valve opening into W_act (gamma1) and W_e (gamma3), 5/3 valve. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N), u (m^2)
  *   out: gamma1 (W/m^2), gamma3 (W/m^2)
- *   operations: 924 (add 226, mul 294, div 104, sqrt 4, transcendental 56, compare 144, select 96) */
+ *   operations: 934 (add 226, mul 294, div 104, sqrt 4, transcendental 56, compare 154, select 96) */
 #define HPA_ADB_PORT_GAINS_N_IN 5
 #define HPA_ADB_PORT_GAINS_N_OUT 2
-#define HPA_ADB_PORT_GAINS_N_WORK 48  /* scalar temporaries on the stack */
+#define HPA_ADB_PORT_GAINS_N_WORK 44  /* scalar temporaries on the stack */
 #define HPA_ADB_PORT_GAINS_IN_X 0
 #define HPA_ADB_PORT_GAINS_IN_P1 1
 #define HPA_ADB_PORT_GAINS_IN_P2 2
@@ -229,10 +229,10 @@ int hpa_adb_port_gains(const double *in, double *out);
 /* hpa_adb_energy_rates: rates of W_act and W_e from the chamber inflows and the piston velocity. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), xdot (m/s), P1 (Pa), P2 (Pa), Fad (N), Fad_dot (N/s), mdot1 (kg/s), mdot2 (kg/s)
  *   out: W_dot (W), We_dot (W)
- *   operations: 807 (add 204, mul 287, div 90, sqrt 2, transcendental 52, compare 108, select 64) */
+ *   operations: 817 (add 204, mul 287, div 90, sqrt 2, transcendental 52, compare 118, select 64) */
 #define HPA_ADB_ENERGY_RATES_N_IN 8
 #define HPA_ADB_ENERGY_RATES_N_OUT 2
-#define HPA_ADB_ENERGY_RATES_N_WORK 40  /* scalar temporaries on the stack */
+#define HPA_ADB_ENERGY_RATES_N_WORK 30  /* scalar temporaries on the stack */
 #define HPA_ADB_ENERGY_RATES_IN_X 0
 #define HPA_ADB_ENERGY_RATES_IN_XDOT 1
 #define HPA_ADB_ENERGY_RATES_IN_P1 2
@@ -248,7 +248,7 @@ int hpa_adb_energy_rates(const double *in, double *out);
 /* hpa_adb_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
  *   in:  meas[5] (mixed), params[15] (mixed)
  *   out: state[11] (mixed)
- *   operations: 361 (add 94, mul 116, div 31, sqrt 1, transcendental 18, compare 62, select 39) */
+ *   operations: 364 (add 94, mul 116, div 31, sqrt 1, transcendental 18, compare 65, select 39) */
 #define HPA_ADB_CONTROLLER_INIT_N_IN 20
 #define HPA_ADB_CONTROLLER_INIT_N_OUT 11
 #define HPA_ADB_CONTROLLER_INIT_N_WORK 32  /* scalar temporaries on the stack */
@@ -291,10 +291,10 @@ int hpa_adb_controller_init(const double *in, double *out);
 /* hpa_adb_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[15] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1774 (add 456, mul 415, div 109, sqrt 8, transcendental 53, compare 447, select 286) */
+ *   operations: 1780 (add 456, mul 415, div 109, sqrt 8, transcendental 53, compare 453, select 286) */
 #define HPA_ADB_CONTROLLER_STEP_N_IN 31
 #define HPA_ADB_CONTROLLER_STEP_N_OUT 35
-#define HPA_ADB_CONTROLLER_STEP_N_WORK 156  /* scalar temporaries on the stack */
+#define HPA_ADB_CONTROLLER_STEP_N_WORK 161  /* scalar temporaries on the stack */
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1

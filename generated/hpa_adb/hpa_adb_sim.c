@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: bd679a1edef35aff71626a05d4c847f816e6d307f48f9677777ea2eb9aa1f8d5
+ * generator hash: 84936b0e1ebb79f55b51d18187bd67898c86a110616bde785ae72eab15a83880
  * Arithmetic operations per function:
  *   plant_step                    41460
  *   plant_init                       73
