@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     129b7034976557a17450af6305ddf6310e0e8e20b6a3aecd55768df088369040
- * generator hash: d9024bef938ad4ff1d363c41148dde258e2f98baea9dc656b0fe3f872ee7bb2d
+ * generator hash: fb577bfded10ba2b297de1a003868032cc73ac23f1ec3a7af8e2af661f78a612
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
