@@ -5,18 +5,20 @@
   with the same cylinder, valve and command share them. With one kind the names are plain
   (``valve_flow``); with several, each kind's functions end in the name of its first actuator
   (``valve_flow_master``).
-- **Per system**: the controller family (``hpa`` for the amplifier) and the truth plant
-  (``plant``), and their ``describe(rig)`` blocks that the manifest's ``system`` section carries.
+- **Per system**: the controller family (``hpa`` for the amplifier, ``teleoperator`` for
+  teleoperation) and the truth plant (``plant``; ``coupled_plant`` for several actuators), and
+  their ``describe`` blocks that the manifest's ``system`` section carries. A module with
+  ``TAKES_SYSTEM = True`` reads the whole model, the others one actuator's ``model.rig()``.
 """
 from __future__ import annotations
 
 import json
 
-from . import actuator, chamber, command, energy, hpa, plant, valve
+from . import actuator, chamber, command, coupled_plant, energy, hpa, plant, teleoperator, valve
 
 ACTUATOR_MODULES = (valve, command, actuator, chamber, energy)
-FAMILY_MODULES = {"amplifier": (hpa, plant)}
-PHYSICS_MODULES = ACTUATOR_MODULES + (hpa, plant)  # every module the catalog emits from
+FAMILY_MODULES = {"amplifier": (hpa, plant), "teleoperation": (teleoperator, coupled_plant)}
+PHYSICS_MODULES = ACTUATOR_MODULES + (hpa, plant, teleoperator, coupled_plant)  # every module the catalog emits from
 
 
 def actuator_kinds(model) -> dict[str, list[str]]:
@@ -47,7 +49,7 @@ def actuator_functions(model) -> list:
 def functions_for(model) -> list:
     specs = actuator_functions(model)
     for module in FAMILY_MODULES[model.family]:
-        specs.extend(module.functions(model.rig()))
+        specs.extend(module.functions(_view(module, model)))
     names = [s.name for s in specs]
     dup = {n for n in names if names.count(n) > 1}
     if dup:
@@ -62,8 +64,14 @@ def system_description(model) -> dict:
            "components": {"actuators": model.actuators, "loads": model.loads, "supply": model["supply"],
                           "master": model["master"], "gas": model["gas"], "ambient": model["ambient"]},
            "actuator_kinds": actuator_kinds(model)}
-    if "mechanism" in model.data:
-        out["components"]["mechanism"] = model["mechanism"]
+    for section in ("mechanism", "couplings"):
+        if section in model.data:
+            out["components"][section] = model[section]
     for module in FAMILY_MODULES[model.family]:
-        out.update(module.describe(model.rig()))
+        out.update(module.describe(_view(module, model)))
     return out
+
+
+def _view(module, model):
+    """What a family module reads: the whole system (``TAKES_SYSTEM``) or its one actuator's rig."""
+    return model if getattr(module, "TAKES_SYSTEM", False) else model.rig()

@@ -46,7 +46,7 @@ def _pos(key: str, unit: str, doc: str, high: float | None = None, **kw) -> Fiel
 
 
 FAMILIES = ("amplifier", "teleoperation", "leg", "metering")
-BUILT_FAMILIES = ("amplifier",)  # families whose controller and plant derive/ emits today
+BUILT_FAMILIES = ("amplifier", "teleoperation")  # families whose controller and plant derive/ emits today
 STANDARD_GRAVITY = 9.80665
 
 # section -> fields of the plain tables
@@ -162,7 +162,15 @@ MASTER_FIELDS = (
     _pos("force_limit", "N", "largest force (torque in N m) of an electric master (kind = 'electric')", 1e5),
 )
 MASTER_KEYS = {"none": (), "pneumatic": ("actuator",), "electric": ("mass", "force_limit")}
-TOP_SECTIONS = ("model", "gas", "ambient", "supply", "actuators", "loads", "mechanism", "master")
+COUPLING_FIELDS = (  # one [couplings.<name>]: a spring-damper between a load and the load an actuator moves
+    Field("load", str, "", "the [loads.<name>] held by the coupling (a load no actuator moves directly, e.g. "
+          "a plate carried by several slaves)"),
+    Field("actuator", str, "", "the [actuators.<name>] whose load the spring is attached to"),
+    _pos("stiffness", "N/m", "spring stiffness k_c: F = k_c (x_load - x_actuator) + b_c (x_load' - x_actuator')",
+         1e8),
+    Field("damping", float, "N s/m", "spring damping b_c", low=0.0, high=1e6),
+)
+TOP_SECTIONS = ("model", "gas", "ambient", "supply", "actuators", "loads", "mechanism", "master", "couplings")
 
 
 @dataclass(frozen=True)
@@ -446,6 +454,9 @@ def validate(raw: dict[str, Any], where: str, stem: str) -> dict[str, Any]:
         data["mechanism"] = mech
     data["master"] = check_table(raw.get("master", {}), MASTER_FIELDS, "master", where,
                                  optional=("actuator", "mass", "force_limit"), error=ModelError)
+    if "couplings" in raw:
+        data["couplings"] = {n: check_table(t, COUPLING_FIELDS, f"couplings.{n}", where, error=ModelError)
+                             for n, t in _named_tables(raw["couplings"], "couplings", where).items()}
     _cross_checks(data, where, stem)
     return data
 
@@ -487,6 +498,8 @@ def _check_family(d: dict[str, Any], where: str) -> None:
     if family not in BUILT_FAMILIES:
         _fail(where, "model.family", family, "allowed: " + ", ".join(map(repr, BUILT_FAMILIES))
               + f" (the {family} family is not built yet; its components validate, but derive/ cannot emit it)")
+    if family == "teleoperation":
+        _check_teleoperation(d, where)
     if family == "amplifier":
         acts = d["actuators"]
         if len(acts) != 1:
@@ -507,6 +520,51 @@ def _check_family(d: dict[str, Any], where: str) -> None:
         if "mechanism" in d:
             _fail(where, "mechanism.kind", d["mechanism"]["kind"],
                   "not used by the amplifier family (a linkage needs the leg family)")
+
+
+def _check_teleoperation(d: dict[str, Any], where: str) -> None:
+    """What derive/teleoperator.py derives: a pneumatic or electric master, at least one pneumatic
+    slave, each actuator with a 5/3 valve on its own horizontal linear load, a constant supply,
+    and couplings that hang a load no actuator moves on slaves (THEORY §7)."""
+    acts, loads, master = d["actuators"], d.get("loads", {}), d["master"]
+    if master["kind"] == "none":
+        _fail(where, "master.kind", "none", "allowed: 'pneumatic' or 'electric' with the teleoperation family")
+    slaves = [a for a in acts if not (master["kind"] == "pneumatic" and master["actuator"] == a)]
+    if not slaves:
+        _fail(where, "actuators", sorted(acts), "the teleoperation family needs at least one slave actuator "
+              "besides the master")
+    moved: dict[str, str] = {}
+    for a_name, a in acts.items():
+        if a["mount"]["kind"] != "linear":
+            _fail(where, f"actuators.{a_name}.mount.kind", a["mount"]["kind"],
+                  "allowed: 'linear' with the teleoperation family")
+        if a["valve"]["kind"] != "5/3":
+            _fail(where, f"actuators.{a_name}.valve.kind", a["valve"]["kind"],
+                  "allowed: '5/3' with the teleoperation family")
+        load = a["mount"]["load"]
+        if load in moved:
+            _fail(where, f"actuators.{a_name}.mount.load", load, f"allowed: a load of its own ({load!r} is moved "
+                  f"by actuators.{moved[load]}; couple shared loads with [couplings.<name>])")
+        moved[load] = a_name
+        if loads[load]["axis"] != "horizontal":
+            _fail(where, f"loads.{load}.axis", loads[load]["axis"], "allowed: 'horizontal' with the teleoperation "
+                  "family (its stage 1 carries no weight, THEORY §7)")
+    if d["supply"]["kind"] != "constant":
+        _fail(where, "supply.kind", d["supply"]["kind"], "allowed: 'constant' with the teleoperation family")
+    if "mechanism" in d:
+        _fail(where, "mechanism.kind", d["mechanism"]["kind"], "not used by the teleoperation family")
+    for c_name, c in d.get("couplings", {}).items():
+        if c["load"] not in loads:
+            _fail(where, f"couplings.{c_name}.load", c["load"], "allowed: one of " + ", ".join(map(repr, loads)))
+        if c["load"] in moved:
+            _fail(where, f"couplings.{c_name}.load", c["load"], f"allowed: a load no actuator moves (this one is "
+                  f"moved by actuators.{moved[c['load']]})")
+        if loads[c["load"]]["axis"] != "horizontal":
+            _fail(where, f"loads.{c['load']}.axis", loads[c["load"]]["axis"], "allowed: 'horizontal' with the "
+                  "teleoperation family")
+        if c["actuator"] not in slaves:
+            _fail(where, f"couplings.{c_name}.actuator", c["actuator"], "allowed: one of the slaves "
+                  + ", ".join(map(repr, slaves)))
 
 
 def load_model(path: str | Path, note=sys.stderr) -> Model:
@@ -541,6 +599,7 @@ def schema_markdown() -> str:
     add("mechanism.", MECHANISM_FIELDS)
     add("mechanism.links[i].", LINK_FIELDS)
     add("master.", MASTER_FIELDS)
+    add("couplings.<name>.", COUPLING_FIELDS)
     return "\n".join(rows) + "\n"
 
 

@@ -59,6 +59,7 @@ METRIC_KEYS = ("rms_velocity_error", "rms_position_error", "rms_force_error", "r
                "energy_accounting_error", "passivity_certificate_min", "tank_energy_min",
                "max_wall_penetration", "max_wall_penetrations", "nan_count", "steps", "wall_seconds",
                "realtime_factor")
+# and with several ports (THEORY §7): rms_master_slave_error(s) (per master-slave pair), tank_energy_mins
 
 
 class CController:
@@ -139,7 +140,7 @@ def _plant_setup(compiled: CompiledModel, scenario: Scenario):
     names = ports["params"].elements
     values = dict(zip(names, ports["params"].defaults))
     values.update(scenario.plant_parameters())
-    built = int(round(_substeps_of(init, values, names)))
+    built = int(round(_substeps_of(init, values, names, scenario)))
     wanted = scenario.run["plant_substeps"]
     if built <= 0 or wanted % built:
         raise ScenarioError(f"{scenario.path}: run.plant_substeps = {wanted}: allowed: a multiple of {built} "
@@ -149,8 +150,9 @@ def _plant_setup(compiled: CompiledModel, scenario: Scenario):
     return step, init, names, values, calls
 
 
-def _substeps_of(init, values, names) -> float:
-    out = init(x=0.05, xdot=0.0, P2=3e5, T=293.15, env=[0.0, 0.0], params=[values[n] for n in names])
+def _substeps_of(init, values, names, scenario: Scenario) -> float:
+    n_env = {p.name: p for p in init.input_ports}["env"].size
+    out = init(**scenario.initial(), env=np.zeros(n_env), params=[values[n] for n in names])
     return out["substeps"]
 
 
@@ -173,6 +175,17 @@ def _quantise(values: np.ndarray, quantum: np.ndarray) -> np.ndarray:
 
 
 FLAVOURS = {"double": "double", "float32": "float"}  # simulate's names -> the library's
+
+
+def _gain(gains: dict, name) -> float | None:
+    """A gain by name, or the product of a list of gains (None if one is missing)."""
+    names = [name] if isinstance(name, str) else name
+    out = 1.0
+    for n in names:
+        if gains.get(n) is None:
+            return None
+        out *= gains[n]
+    return out
 
 
 def simulate(scenario: Scenario, controller=None, progress: bool | None = None, stream=sys.stderr,
@@ -365,25 +378,36 @@ def add_energy_columns(log: np.ndarray, system: dict, controller, ctrl_state0: n
     gains = getattr(controller, "gains", {})
     state0 = dict(zip(controller.state_names, ctrl_state0))
 
+    def weight(t: dict) -> float:  # a term weighted by a gain (THEORY §7: rho at the master); else 1
+        return gains.get(t["weight"], math.nan) if t.get("weight") else 1.0
+
     def term(t: dict, initial: bool):
         if "kinetic" in t:
             v = state0.get(t["kinetic"], math.nan) if initial else log[f"diag_{t['kinetic']}"]
             return 0.5 * gains.get(t["mass"], math.nan) * v ** 2
         if initial:
-            return state0.get(t["initial"], math.nan)
-        return log[f"diag_{t['diag']}"] if "diag" in t else log[f"state_{t['state']}"]
+            return weight(t) * state0.get(t["initial"], math.nan)
+        return weight(t) * (log[f"diag_{t['diag']}"] if "diag" in t else log[f"state_{t['state']}"])
 
-    S = log[system["storage"]] + sum(term(t, False) for t in energy["storage"])
-    S0 = log[system["storage"]][0] + sum(term(t, True) for t in energy["storage"])
+    plant_storage = sum(weight(c) * log[c["column"]] for c in _columns(system["storage"]))
+    S = plant_storage + sum(term(t, False) for t in energy["storage"])
+    S0 = plant_storage[0] + sum(term(t, True) for t in energy["storage"])
     E = sum(term(t, False) for t in energy["tank"])
     E0 = sum(term(t, True) for t in energy["tank"])
-    supply = sum(log[k] for k in system["supply"]) + sum(np.cumsum(log[f"diag_{t['sum']}"]) for t in energy["supply"])
-    dissipated = (sum(log[k] for k in system["dissipated"])
+    supply = (sum(weight(c) * log[c["column"]] for c in _columns(system["supply"]))
+              + sum(np.cumsum(log[f"diag_{t['sum']}"]) for t in energy["supply"]))
+    dissipated = (sum(weight(c) * log[c["column"]] for c in _columns(system["dissipated"]))
                   + sum(np.cumsum(log[f"diag_{t['sum']}"]) for t in energy["dissipated"]))
     margin = S0 + E0 + supply
     D_acc = S + E + dissipated - margin
     log["storage"], log["tank"], log["supply_integral"] = S, E, supply
     log["passivity_margin"], log["accounting_error"], log["certificate"] = margin, D_acc, E - D_acc
+
+
+def _columns(spec) -> list[dict]:
+    """Plant log columns of an energy term list: a name, a list of names, or ``{"column", "weight"}``."""
+    items = [spec] if isinstance(spec, str) else spec
+    return [{"column": c} if isinstance(c, str) else c for c in items]
 
 
 def _rms(v: np.ndarray) -> float:
@@ -394,8 +418,8 @@ def _controller_state_at_samples(log, controller, ctrl_state0, name):
     """A controller state element at ``t_k``: the state call k starts from (call k-1's next state;
     controller_init's at k = 0)."""
     col = f"state_{name}"
-    if col not in log.dtype.names:
-        return None
+    if col not in log.dtype.names:  # a plant column (two measured ports co-ordinated), else none
+        return log[name] if name in log.dtype.names else None
     state0 = dict(zip(controller.state_names, ctrl_state0))
     return np.concatenate([[state0.get(name, log[col][0])], log[col][:-1]])
 
@@ -427,13 +451,17 @@ def compute_metrics(log: np.ndarray, scenario: Scenario, controller, wall: float
             truth, virtual = pair[what]
             out[pair["name"]] = rms_of(log[truth], _controller_state_at_samples(log, controller, state0, virtual))
     for pair in system.get("force_scaling", []):
-        gain = gains.get(pair["gain"])
+        gain = _gain(gains, pair["gain"])
         force[pair["name"]] = rms_of(log[pair["actual"]], gain * log[pair["reference"]]) if gain is not None else None
     m: dict[str, Any] = {}
     for key, values in (("rms_velocity_error", velocity), ("rms_position_error", position),
                         ("rms_force_error", force)):
         m[key], m[key + "s"] = _per_component(values)
+    master_slave = {p["name"]: rms_of(log[p["master"]], log[p["slave"]]) for p in system.get("master_slave", [])}
+    if master_slave:  # THEORY §7: xm - xs_j per slave, the worst as the scalar
+        m["rms_master_slave_error"], m["rms_master_slave_errors"] = _per_component(master_slave)
     tank = system.get("energy", {}).get("tank", [{}])[0].get("diag")
+    tanks = [t["diag"] for t in system.get("energy", {}).get("tank", []) if "diag" in t]
     m.update({
         "passivity_margin_min": finite_or_none(np.min(log["passivity_margin"])) if len(log) else None,
         "energy_accounting_error": finite_or_none(np.max(np.abs(log["accounting_error"]))) if len(log) else None,
@@ -441,6 +469,9 @@ def compute_metrics(log: np.ndarray, scenario: Scenario, controller, wall: float
         "tank_energy_min": (finite_or_none(np.min(log[f"diag_{tank}"])) if tank and f"diag_{tank}" in names
                             and len(log) else None),
     })
+    if len(tanks) > 1:  # one flywheel per port: the lowest of each
+        m["tank_energy_mins"] = {t: finite_or_none(np.min(log[f"diag_{t}"])) if len(log) else None for t in tanks}
+        m["tank_energy_min"] = min((v for v in m["tank_energy_mins"].values() if v is not None), default=None)
     penetrations = {port: float(max(0.0, np.max(log[system["ports"][port]["position"]] - w["position"])))
                     for port, w in scenario.walls.items()}
     m["max_wall_penetration"] = max(penetrations.values(), default=0.0)
@@ -537,10 +568,11 @@ def plot(result: Result, path: str | Path) -> Path:
         ax = axes[i, 1]
         f = scalings.get(label)
         if f:
-            gain = result.gains.get(f["gain"], math.nan)
+            gain = _gain(result.gains, f["gain"])
+            gain = math.nan if gain is None else gain
+            label = f["gain"] if isinstance(f["gain"], str) else " ".join(f["gain"])
             ax.plot(t, log[f["actual"]], label=f"{f['actual']} (actuator)", lw=1.0)
-            ax.plot(t, gain * log[f["reference"]], "--", label=f"{f['gain']} {f['reference']} ({f['gain']} = {gain:g})",
-                    lw=1.0)
+            ax.plot(t, gain * log[f["reference"]], "--", label=f"{label} {f['reference']} (= {gain:g})", lw=1.0)
         ax.set_ylabel("force [N]")
         ax.set_title(f"amplified force, {label} (cf. Figs. 5.8-5.9)", fontsize=9)
         ax.legend(fontsize=8)
@@ -563,8 +595,9 @@ def plot(result: Result, path: str | Path) -> Path:
 
     ax = axes[len(pairs), 1]
     energy = system.get("energy", {})
-    if "storage" in names and system.get("storage") in names:
-        ax.plot(t, log[system["storage"]], label=f"{system['storage']} (plant)", lw=1.0)
+    if "storage" in names and all(c["column"] in names for c in _columns(system.get("storage", []))):
+        for c in _columns(system["storage"]):
+            ax.plot(t, log[c["column"]], label=f"{c['column']} (plant)", lw=1.0)
         for term in energy.get("storage", []):
             if "kinetic" in term and f"diag_{term['kinetic']}" in names:
                 ax.plot(t, 0.5 * result.gains.get(term["mass"], math.nan) * log[f"diag_{term['kinetic']}"] ** 2,

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     129b7034976557a17450af6305ddf6310e0e8e20b6a3aecd55768df088369040
- * generator hash: c0618601c6afb974034a53c0810db59952ad39568042a0fc74e5d5e2f89e50ae
+ * generator hash: bd0ddb40c2512481bd494108933fd376baa88a2e240beec57d798a836c02062f
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
