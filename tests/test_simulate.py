@@ -176,11 +176,12 @@ def test_shipped_scenarios_give_finite_metrics_with_every_key(path):
         assert all(v is not None and math.isfinite(v) for v in values), (key, m[key])
     for key in ("rms_position_error", "rms_velocity_error", "rms_force_error"):  # the worst is a component's
         assert m[key] == max(m[key + "s"].values()) and m[key + "s"]
-    if "wall" in path.stem:
+    walled = bool(r.scenario.walls)  # hpa_*_wall, tele_*_contact
+    if walled:
         assert m["max_wall_penetration"] == max(m["max_wall_penetrations"].values())
     assert m["nan_count"] == 0 and m["steps"] == 8000
     assert m["passivity_margin_min"] > 0 and m["tank_energy_min"] > 0
-    assert (m["max_wall_penetration"] > 0) == ("wall" in path.stem)
+    assert (m["max_wall_penetration"] > 0) == walled
 
 
 def test_energy_bookkeeping_closes_on_the_closed_loop(model_name):
