@@ -21,7 +21,7 @@ from runtime.scenarios import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 PNEUMATIC_MODELS = ("tele_iso", "tele_adb")
-ALL_MODELS = PNEUMATIC_MODELS
+ALL_MODELS = PNEUMATIC_MODELS + ("tele_electric",)
 
 
 @pytest.fixture(scope="module", params=ALL_MODELS)
@@ -87,7 +87,7 @@ def test_lyapunov_identity_on_the_generated_c(tele):
     gains = dict(tp.default_gains(model), rho=2.0)  # rho != 1: the master's terms are weighted
     gains.update({k: 1e7 for k in gains if k.startswith("E_max_")})
     slaves = [s for s in ss if s.role == "slave"]
-    flows = {s.name: _flows(s.design) for s in ss}
+    flows = {s.name: _flows(s.design) for s in ss if s.kind == "pneumatic"}
     fee = compiled["force_error_energy"]
     rho, eta, Mv = gains["rho"], gains["eta"], gains["Mv"]
     KP = np.array([gains[f"KP_{s.name}"] for s in slaves] + [gains["KP0"]])
@@ -122,6 +122,10 @@ def test_lyapunov_identity_on_the_generated_c(tele):
         want = -E_d @ (KD * E_d)
         scale = abs(E_d @ ME @ E_dd) + abs(want)
         for i, s in enumerate(ss):
+            if s.kind == "electric":  # its force is its command: no force error, no W_e
+                assert diag[f"Fad_dot_{s.name}"] == pytest.approx(Fad_dot[i], rel=1e-9, abs=1e-6)
+                assert diag[f"Fa_{s.name}"] == pytest.approx(diag[f"Fad_{s.name}"], rel=1e-12)
+                continue
             d = s.design
             x, P1, P2 = meas[f"x_{s.name}"], meas[f"P1_{s.name}"], meas[f"P2_{s.name}"]
             Fad, delta = diag[f"Fad_{s.name}"], diag[f"delta_{s.name}"]
