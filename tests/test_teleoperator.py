@@ -21,7 +21,7 @@ from runtime.scenarios import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 PNEUMATIC_MODELS = ("tele_iso", "tele_adb")
-ALL_MODELS = PNEUMATIC_MODELS + ("tele_electric",)
+ALL_MODELS = PNEUMATIC_MODELS + ("tele_electric", "tele_plate4")
 
 
 @pytest.fixture(scope="module", params=ALL_MODELS)
@@ -233,6 +233,13 @@ def test_shipped_scenarios_coordinate_passively(name):
     assert m["tank_energy_min"] == min(m["tank_energy_mins"].values()) > 0
     if "contact" in name:
         assert m["max_wall_penetration"] > 0  # the slave did reach the wall
+
+
+@pytest.mark.parametrize("name", ["tele_iso_resisting_person", "tele_iso_absorbing_environment"])
+def test_energy_extracting_person_and_environment_keep_g_nonnegative(name):
+    m = sim.simulate(load_scenario(name)).metrics
+    assert m["nan_count"] == 0 and m["passivity_certificate_min"] >= 0.0
+    assert m["rms_master_slave_error"] <= TARGET["contact"]
 
 
 def test_weighted_bookkeeping_closes_with_power_scaling():
