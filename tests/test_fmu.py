@@ -164,7 +164,8 @@ def test_controller_fmu_validates_and_equals_the_runtime(model, fmus, tmp_path):
     assert [v.name for v in meas] == [f"meas.{m}" for m in result.extra["controller"].meas_names]
     r = _run_fmu(info, result, scenario, {v.name: log[f"meas_{v.name[5:]}"] for v in meas})
     columns = _controller_columns(info, result)
-    assert "u" in columns and any(c.startswith("diag_") for c in columns.values())
+    u_names = [n for n in columns if n == "u" or n.startswith("u.")]  # one valve, or one per actuator
+    assert u_names and any(c.startswith("diag_") for c in columns.values())
     worst = {name: _relative(r[name][1:], log[col]) for name, col in columns.items()}
     # the initial controller state (controller_init at fmi2ExitInitializationMode)
     state0 = result.extra["controller_init_state"]
@@ -174,7 +175,8 @@ def test_controller_fmu_validates_and_equals_the_runtime(model, fmus, tmp_path):
     print(f"{model} controller FMU vs runtime: {len(columns)} outputs x {len(log)} steps, "
           f"max relative difference {max(worst.values()):.3g}")
     assert max(worst.values()) <= RTOL, {k: v for k, v in worst.items() if v > RTOL}
-    assert np.ptp(r["u"]) > 0 and np.ptp(log["meas_x"]) > 0  # the comparison is not of constants
+    first_meas = result.extra["controller"].meas_names[0]  # the comparison is not of constants
+    assert all(np.ptp(r[n]) > 0 for n in u_names) and np.ptp(log[f"meas_{first_meas}"]) > 0
     # before the first step the outputs are their start values (0)
     assert all(r[name][0] == 0.0 for name in columns)
 
@@ -191,7 +193,7 @@ def test_closed_loop_fmu_validates_and_equals_the_runtime(model, fmus, tmp_path)
     result = simulate(scenario, progress=False)
     log = result.log
     env = [v for v in info.variables if v.causality == "input"]
-    assert {v.name for v in env} >= {"env.x_h", "env.F_ext"}
+    assert "env.x_h" in {v.name for v in env} and any(v.name.startswith("env.F_ext") for v in env)
     r = _run_fmu(info, result, scenario, {v.name: log[v.name[4:]] for v in env})
     n = len(log)
     worst = {}
@@ -209,7 +211,9 @@ def test_closed_loop_fmu_validates_and_equals_the_runtime(model, fmus, tmp_path)
     print(f"{model} closed-loop FMU vs runtime: {len(worst)} signals x {n} steps, "
           f"max relative difference {max(worst.values()):.3g}")
     assert max(worst.values()) <= RTOL, {k: v for k, v in worst.items() if v > RTOL}
-    assert np.ptp(r["y.x"]) > 1e-3 and np.ptp(r["u"]) > 0  # it moved
+    u_names = [n for n in _controller_columns(info, result) if n == "u" or n.startswith("u.")]
+    first_y = next(n for n in y if n in ("y.x", f"y.{result.extra['controller'].meas_names[0]}"))
+    assert np.ptp(r[first_y]) > 1e-3 and all(np.ptp(r[n]) > 0 for n in u_names)  # it moved
     for name, q in _starts(info, result, scenario).items():  # quantised measurements are multiples of q
         if name.startswith("meas_quantum.") and q > 0:
             seen = r["meas." + name.split(".", 1)[1]][1:] / q
