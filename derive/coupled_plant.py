@@ -294,6 +294,7 @@ def describe(model) -> dict:
     are per port, the master's weighted by ``rho`` (THEORY §7)."""
     acts = actuator_order(model)
     electric = model["master"]["kind"] == "electric"
+    slaves = acts if electric else acts[1:]
     first = plant.describe(model.rig(acts[0]))
     shared = {q.name for q in parameters(model)}
     plant_keys = []
@@ -301,7 +302,7 @@ def describe(model) -> dict:
         if k["target"] in shared:
             k = dict(k)
             if k["target"] == "dM":
-                lightest = min([float(model.rig(a)["load"]["mass"]) for a in acts[1:] or acts]
+                lightest = min([float(model.rig(a)["load"]["mass"]) for a in slaves]
                                + [float(model.loads[load]["mass"]) for load in coupled_loads(model)])
                 k.update(low=-lightest, doc="added to every slave's load mass (to the coupled load when there is "
                          "one; the controller keeps the model's); the sum must stay positive")
@@ -336,5 +337,6 @@ def describe(model) -> dict:
     for load in coupled_loads(model):
         ports[load] = port(load, load, f"x_{load}", f"xdot_{load}", -1.0, 2.0, f"Fe_{load}",
                            0.25 * ports[acts[-1]]["environment"]["release_force_limit"] * len(acts))
-    return {"ports": ports, "human_port": human, "plant_keys": plant_keys, "initial_keys": initial,
-            "storage": storage, "supply": supply, "dissipated": dissipated}
+    contact = list(coupled_loads(model)) or slaves  # where the environment is met: the slaves' loads
+    return {"ports": ports, "human_port": human, "contact_ports": contact, "plant_keys": plant_keys,
+            "initial_keys": initial, "storage": storage, "supply": supply, "dissipated": dissipated}

@@ -538,7 +538,9 @@ def random_scenario(rng: np.random.Generator, model: str, kind: str, duration: f
 
     ``overrides`` replace whole sections or keys: ``controller={...}`` merges into [controller],
     likewise ``plant``, ``run``, ``human``; ``wall={...}`` / ``wall=None`` set or remove the wall of
-    the human port.
+    the contact port. The wall (and a released load) act at the manifest's ``contact_ports`` (one
+    drawn at random when there are several: a teleoperator's slaves, or the load they carry), else
+    at the human port.
     """
     if kind not in RANDOM_KINDS:
         raise ValueError(f"unknown random scenario kind {kind!r}; kinds are: {', '.join(RANDOM_KINDS)}")
@@ -605,7 +607,9 @@ def random_scenario(rng: np.random.Generator, model: str, kind: str, duration: f
     if kind == "wall" and "wall" in env and "wall" not in overrides:  # the load's reach, less the depth
         env["wall"]["position"] = data["human"]["intent"]["offset"] - sag + sine["amplitude"] - depth
     if env:
-        data["environment"] = {port: env}
+        contact = system.get("contact_ports", [port])
+        at = contact[0] if len(contact) == 1 else str(rng.choice(contact))
+        data["environment"] = {at: env}
     scenario = scenario_from_dict(_plain(data), f"random_scenario({model!r}, {kind!r})")
     scenario.extra = {"kind": kind}
     return scenario

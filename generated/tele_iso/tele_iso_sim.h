@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     a3dd1251d02f9c3ae24678313ac5728bdcfc0f6ada16fc8aef965e4fa5022515
- * generator hash: bd0ddb40c2512481bd494108933fd376baa88a2e240beec57d798a836c02062f
+ * generator hash: 174d791393e60565fce33ec86e5f22ede70da54c67bb75f8e71627c8cfc461a9
  * Arithmetic operations per function:
  *   plant_step                    81216
  *   plant_init                       94
