@@ -31,15 +31,18 @@ test: $(STAMP)
 firmware: $(STAMP)
 	@set -e; for m in $(patsubst generated/%/manifest.json,%,$(wildcard generated/*/manifest.json)); do \
 	  $(VENV)/bin/pneupass firmware $$m; done
+	$(PY) -m bench.tele_scaling --no-callgrind --out build/tele_scaling_firmware.json --plot build/tele_scaling_firmware.png
 
 # 1e6 fuzzed controller_step calls per model and flavour under ASan + UBSan; the closed loop under
 # ASan + UBSan and valgrind (fuzz/run.py, docs/campaigns.md); `make test` runs a short one
 fuzz: $(STAMP)
 	$(PY) fuzz/run.py --calls 1000000 --loop-duration 8
 
-# performance side by side (docs/performance.md); writes bench/results.json
+# performance side by side (docs/performance.md); writes bench/results.json; the teleoperator's
+# cost for N = 1..8 slaves (bench/tele_scaling.py) writes bench/tele_scaling.json and .png
 bench: $(STAMP)
 	$(VENV)/bin/pneupass bench
+	$(PY) -m bench.tele_scaling
 
 clean:
 	rm -rf build out .pytest_cache

@@ -88,6 +88,12 @@ BUDGETS = {
     # instructions per call of the amplifier controller, by design process
     "controller_step_instructions": {"isothermal": 5000, "adiabatic": 10000},
 }
+# a family's own budgets replace those above (issue 10: the teleoperator of tele_plate4, one master
+# and four slaves, within 20,000 instructions and 32 KB of text on a Cortex-M4F)
+FAMILY_BUDGETS = {
+    "teleoperation": {"firmware_text_bytes": 32 * 1024,
+                      "controller_step_instructions": {"isothermal": 20000, "adiabatic": 20000}},
+}
 CONTROLLER = "controller_step"
 # What a controller firmware calls from the generated object: with --gc-sections (and the
 # -ffunction-sections the object is built with) the other functions are not linked.
@@ -213,14 +219,15 @@ ENVELOPE = {
 }
 
 
-def closed_loop_log(model: str, generated_dir: Path = GENERATED_DIR) -> dict[str, np.ndarray] | None:
+def closed_loop_log(model: str, generated_dir: Path = GENERATED_DIR, scenarios=None) -> dict[str, np.ndarray] | None:
     """Every input the controller saw in closed loop on the truth plant, one row per control step.
 
     Runs each of the model's scenarios (``scenarios/*.toml`` naming ``model``: free motion and hard
     contact) with :func:`runtime.simulate.simulate` (host double build, sensor noise and all) and
     returns ``{"state", "meas", "params"}``: the controller state before each ``controller_step``
     call, the measurement and the gains of that call, the scenarios one after the other. ``None``
-    when the model has no controller or no scenario.
+    when the model has no controller or no scenario. ``scenarios``: validated scenarios to run
+    instead (a model outside models/, e.g. bench/tele_scaling.py's).
     """
     from .paths import SCENARIOS_DIR
     from .scenarios import load_scenario
@@ -228,8 +235,9 @@ def closed_loop_log(model: str, generated_dir: Path = GENERATED_DIR) -> dict[str
 
     if CONTROLLER not in {f["name"] for f in _manifest(model, generated_dir)["functions"]}:
         return None
-    scenarios = [sc for sc in (load_scenario(p) for p in sorted(Path(SCENARIOS_DIR).glob("*.toml")))
-                 if sc.model == model]
+    if scenarios is None:
+        scenarios = [sc for sc in (load_scenario(p) for p in sorted(Path(SCENARIOS_DIR).glob("*.toml")))
+                     if sc.model == model]
     if not scenarios:
         return None
     parts: dict[str, list[np.ndarray]] = {"state": [], "meas": [], "params": []}
@@ -462,7 +470,7 @@ def select_functions(manifest: dict, names: list[str] | None) -> list[dict]:
 
 def build(model: str, functions: list[str] | None = None, folder: Path | None = None,
           n_vectors: int = N_VECTORS, math_header: bool = True, generated_dir: Path = GENERATED_DIR,
-          optimisation: str = OPTIMISATION) -> Build:
+          optimisation: str = OPTIMISATION, scenarios=None) -> Build:
     """Golden file, generated object and harness ELF for ``model`` in ``folder``.
 
     ``math_header`` force-includes ``firmware/pneupass_math.h`` into the generated object (the
@@ -480,7 +488,7 @@ def build(model: str, functions: list[str] | None = None, folder: Path | None = 
     out = Build(folder, folder / (Path(files["c"]).stem + ".o"), folder / "harness.elf",
                 {f["name"]: float_symbol(manifest, f) for f in embedded_functions(manifest)})
     needs_log = any(p["shape"][0] != 1 for f in chosen for p in f["inputs"])
-    log = closed_loop_log(model, generated_dir) if needs_log else None
+    log = closed_loop_log(model, generated_dir, scenarios) if needs_log else None
     for f in chosen:
         try:
             out.cases.append(golden_case(model, f, rig, out.c_names[f["name"]], n_vectors, generated_dir, log))
@@ -690,9 +698,10 @@ def resolution_steps(case: GoldenCase, outputs: np.ndarray) -> float:
 def firmware_report(model: str, functions: list[str] | None = None, folder: Path | None = None,
                     n_vectors: int = N_VECTORS, math_header: bool = True,
                     timeout: float = QEMU_TIMEOUT_S, generated_dir: Path = GENERATED_DIR,
-                    optimisation: str = OPTIMISATION) -> dict:
-    """Build, run and measure; the JSON object ``pneupass firmware`` prints."""
-    b = build(model, functions, folder, n_vectors, math_header, generated_dir, optimisation)
+                    optimisation: str = OPTIMISATION, scenarios=None) -> dict:
+    """Build, run and measure; the JSON object ``pneupass firmware`` prints (``scenarios``: see
+    :func:`closed_loop_log`)."""
+    b = build(model, functions, folder, n_vectors, math_header, generated_dir, optimisation, scenarios)
     code, text = run_qemu(b.elf, timeout)
     run = parse_harness(text)
     if code != run.failures:
@@ -751,7 +760,7 @@ def firmware_report(model: str, functions: list[str] | None = None, folder: Path
         "error_measure": "max |y - ref| / max(|ref|, res / 2^-23); ref = host double build at the float32 "
                          "inputs, res = its change when each input steps to a neighbouring float32 value",
     }
-    report["budgets"] = check_budgets(report, manifest["design_process"])
+    report["budgets"] = check_budgets(report, manifest["design_process"], manifest.get("family", "amplifier"))
     return report
 
 
@@ -759,8 +768,10 @@ def _finite_or_none(v: float):
     return v if math.isfinite(v) else None
 
 
-def check_budgets(report: dict, design_process: str) -> dict:
-    """Each budget of :data:`BUDGETS` with its limit, the measured value and ``ok``."""
+def check_budgets(report: dict, design_process: str, family: str = "amplifier") -> dict:
+    """Each budget of :data:`BUDGETS` (or the family's :data:`FAMILY_BUDGETS`) with its limit, the
+    measured value and ``ok``."""
+    BUDGETS = {**globals()["BUDGETS"], **FAMILY_BUDGETS.get(family, {})}  # noqa: N806
     out = {}
     fns = report["functions"]
     errs = [f["max_rel_error"] for f in fns.values()]
