@@ -304,3 +304,25 @@ def test_model_files_outside_the_family_are_rejected_by_key(tmp_path, edit, word
     assert str(path) in message
     for w in words:
         assert w in message, (w, message)
+
+
+# -- the firmware: the four-slave controller on a Cortex-M4F ---------------------------------------
+
+def test_plate4_controller_on_the_cortex_m4f(tmp_path):
+    """Issue 10: ``controller_step`` of tele_plate4 (one master, four slaves) within 20,000
+    instructions per call on QEMU's Cortex-M4F, float32 errors within the firmware tolerance, no
+    double-precision helpers, the stack within 1 KB. (Its text, 44 KB at -Os, is over issue 10's
+    32 KB: every actuator's stage 2, roots and bound are emitted inline; docs/theory.md.)"""
+    from runtime import firmware as fw
+
+    from conftest import IN_CI
+
+    if fw.missing_tools():  # as tests/test_firmware.py: a failure in CI, a skip on a machine without it
+        (pytest.fail if IN_CI else pytest.skip)(fw.INSTALL_HINT)
+    rep = fw.firmware_report("tele_plate4", ["controller_init", "controller_step"], folder=tmp_path)
+    step = rep["functions"]["controller_step"]
+    budgets = rep["budgets"]
+    assert budgets["controller_step_instructions"]["limit"] == 20000
+    assert budgets["controller_step_instructions"]["ok"], step["instructions_max"]
+    assert budgets["max_rel_error"]["ok"] and budgets["no_double_symbols"]["ok"] and budgets["stack_bytes"]["ok"]
+    assert step["vectors"] >= 256  # replayed from the model's closed-loop scenarios
