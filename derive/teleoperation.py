@@ -71,8 +71,8 @@ integrated here independently (both masters, N = 0..4):
 ``omega_ms^2`` is an exact eigenvalue of ``M_E^-1 diag(KP_j, 0)`` (the slaves moving together
 against the master): ::test_defaults_put_the_master_slaves_mode_at_omega_ms.
 
-Not here yet (issue 10): stage 2, flywheels, bound, anti-windup, status word, the catalog entry,
-models, plant and runtime. Nothing in the catalog imports this module.
+The controller built on this stage 1 (stage 2 per actuator, a flywheel per port, the bound,
+anti-windup, the status word) is derive/teleoperator.py; its truth plant derive/coupled_plant.py.
 """
 from __future__ import annotations
 

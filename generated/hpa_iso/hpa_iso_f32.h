@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     129b7034976557a17450af6305ddf6310e0e8e20b6a3aecd55768df088369040
- * generator hash: 174d791393e60565fce33ec86e5f22ede70da54c67bb75f8e71627c8cfc461a9
+ * generator hash: f670ac01c38f2f9d902789ed3d17d4cadbf9dfb87dc4377fa56fdaaf362fd4bf
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_plate4.toml; edit that file or derive/ and run `make generate`.
  * model hash:     aa955e07a77d18fd0b19dcb4f8cd9b7af95e59e3c255f3590e88443d3f8b4dd0
- * generator hash: 174d791393e60565fce33ec86e5f22ede70da54c67bb75f8e71627c8cfc461a9
+ * generator hash: f670ac01c38f2f9d902789ed3d17d4cadbf9dfb87dc4377fa56fdaaf362fd4bf
  * Arithmetic operations per function:
  *   plant_step                   204454
  *   plant_init                      157
