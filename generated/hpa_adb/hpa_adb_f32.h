@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: fb577bfded10ba2b297de1a003868032cc73ac23f1ec3a7af8e2af661f78a612
+ * generator hash: 3a8edaae6e177ae4da227f1bd74899f068fa6a3cc12b0bf57091e0c9d4e2d08d
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
