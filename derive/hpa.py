@@ -150,8 +150,9 @@ SCENARIO_GAINS = {
     "tau_aw": (0.0, 100.0, True, False, "anti-windup time constant"),
     "aw_gap": (0.0, 1.0, True, False, "anti-windup: largest lead of xv over x while the valve saturates"),
     "aw_speed": (0.0, 100.0, True, False, "anti-windup: largest lead of xv' over x' while the valve saturates"),
-    "flow_margin": (0.0, 0.9, False, False, "how much more air power than its design flow the true valve may "
-                    "commit, per path, in the bound's prediction (below 1: else no command could recharge the tank)"),
+    "flow_margin": (0.0, 0.3, False, False, "how much more air power than its design flow the true valve may "
+                    "commit, per path, in the bound's prediction; a larger margin closes the valve sooner, and closing "
+                    "is not free (0.4-0.9 with a 1 m/s start on hpa_vertical gave g < 0)"),
 }
 
 # a scenario's E_min is at least this fraction of the model's default (no reserve: one step's

@@ -60,8 +60,8 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
     "run": (
         _f("duration", "s", "simulated time", 0.0, 3600.0, low_open=True),
         _f("control_rate", "Hz", "controller rate (zero-order hold on the valve command); below 500 Hz the "
-           "bound's one-step prediction fails (g = -0.25 J at 200 Hz on hpa_iso_wall); 20 kHz with a 2 kN/m person "
-           "gave g = -0.52 J on hpa_vertical", 500.0, 10000.0),
+           "bound's one-step prediction fails (g = -0.25 J at 200 Hz on hpa_iso_wall); at 10-20 kHz a 2 kN/m person "
+           "or a 1 m/s start gave g < 0 (hostile campaign)", 500.0, 5000.0),
         Field("plant_substeps", int, "1", "RK4 sub-steps per control period: a multiple of the sub-steps "
               "built into plant_step; sub-step length 1/(control_rate plant_substeps) in [1, 50] us", low=1),
         Field("seed", int, "1", "seed of the sensor noise; default 0", low=0),

@@ -7,7 +7,7 @@ certificate is now either kept at ``g >= 0`` or rejected by validation with a me
 | the same with a 6.7 ms lag (g = -0.27 J even with a  | rejected: plant.valve_lag <= 6 ms and <= 5/3 of     |
 |   matched 6.7 ms model)                              |   controller.tau_v; controller.tau_v <= 6 ms         |
 | initial velocity 2 m/s                               | rejected: initial.velocity in [-1, 1] m/s           |
-| control_rate = 100                                   | rejected: run.control_rate in [500, 10000] Hz       |
+| control_rate = 100                                   | rejected: run.control_rate in [500, 5000] Hz       |
 | a 1e4 N load release                                 | rejected: beyond half the actuator's weaker push    |
 | E_f0 = 0, E_f0 < E_min                               | rejected: controller.E_f0 in [E_min, E_max]         |
 | the edges of those ranges                            | kept: g >= 0                                        |
@@ -43,7 +43,7 @@ def test_the_stiff_fast_person_with_a_slow_valve_stays_passive(flavour):
 
 @pytest.mark.parametrize("overrides, words", [
     (["initial.velocity=2.0"], ["initial.velocity = 2.0", "[-1, 1] m/s"]),
-    (["run.control_rate=100", "run.plant_substeps=200"], ["run.control_rate = 100.0", "[500, 10000] Hz"]),
+    (["run.control_rate=100", "run.plant_substeps=200"], ["run.control_rate = 100.0", "[500, 5000] Hz"]),
     (["environment.load.release={ force = 1e4, time = 2.0 }"], ["environment.load.release.force = 10000.0",
                                                                   "half of what the actuator can push"]),
     (["controller.E_f0=0.0"], ["controller.E_f0 = 0.0", "[0.5, 2.0] J"]),
@@ -86,7 +86,7 @@ def test_the_edges_of_the_accepted_ranges_stay_passive(model):
     (["plant.mass_mismatch=-1.8"], ["plant.mass_mismatch = -1.8", "[-1.7, 3.4] kg"]),
     (["human.stiffness=1e4"], ["human.stiffness = 10000.0", "[0, 2000] N/m"]),
     (["controller.KP=1e7"], ["controller.KP = 10000000.0", "[0, 30000] N/m"]),
-    (["controller.flow_margin=1.0"], ["controller.flow_margin = 1.0", "[0, 0.9]"]),
+    (["controller.flow_margin=1.0"], ["controller.flow_margin = 1.0", "[0, 0.3]"]),
     (["initial.velocity=-1.0", "human.damping=1000.0"], ["human.damping = 1000.0", "at the start"]),
     (['environment.load.wall={ position = -1.0, stiffness = 1e6, damping = 0.0 }'],
      ["environment.load.wall.position = -1.0", "ahead of the start", "may not start inside the wall"]),

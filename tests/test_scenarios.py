@@ -55,7 +55,7 @@ def test_docs_table_is_the_schema():
 
 @pytest.mark.parametrize("path, value, expected", [
     ("run.duration", -1.0, ["run.duration = -1.0", "(0, 3600] s"]),
-    ("run.control_rate", "fast", ["run.control_rate", "expected a number", "[500, 10000] Hz"]),
+    ("run.control_rate", "fast", ["run.control_rate", "expected a number", "[500, 5000] Hz"]),
     ("run.plant_substeps", 20.0, ["run.plant_substeps", "expected an integer"]),
     ("run.plant_substeps", 30, ["run.plant_substeps = 30", "multiple of 20"]),
     ("run.plant_substeps", 10, ["run.plant_substeps = 10", "100 us", "[20, 1000]"]),
