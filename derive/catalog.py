@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import json
 
-from . import actuator, chamber, command, energy, hpa, plant, valve
+from . import actuator, chamber, command, energy, hpa, metering, plant, reservoir_plant, valve
 
 ACTUATOR_MODULES = (valve, command, actuator, chamber, energy)
-FAMILY_MODULES = {"amplifier": (hpa, plant)}
-PHYSICS_MODULES = ACTUATOR_MODULES + (hpa, plant)  # every module the catalog emits from
+FAMILY_MODULES = {"amplifier": (hpa, plant), "metering": (metering, reservoir_plant)}
+PHYSICS_MODULES = ACTUATOR_MODULES + (hpa, plant, metering, reservoir_plant)  # every module the catalog emits from
 
 
 def actuator_kinds(model) -> dict[str, list[str]]:

@@ -46,7 +46,7 @@ def _pos(key: str, unit: str, doc: str, high: float | None = None, **kw) -> Fiel
 
 
 FAMILIES = ("amplifier", "teleoperation", "leg", "metering")
-BUILT_FAMILIES = ("amplifier",)  # families whose controller and plant derive/ emits today
+BUILT_FAMILIES = ("amplifier", "metering")  # families whose controller and plant derive/ emits today
 STANDARD_GRAVITY = 9.80665
 
 # section -> fields of the plain tables
@@ -487,6 +487,8 @@ def _check_family(d: dict[str, Any], where: str) -> None:
     if family not in BUILT_FAMILIES:
         _fail(where, "model.family", family, "allowed: " + ", ".join(map(repr, BUILT_FAMILIES))
               + f" (the {family} family is not built yet; its components validate, but derive/ cannot emit it)")
+    if family == "metering":
+        _check_metering(d, where)
     if family == "amplifier":
         acts = d["actuators"]
         if len(acts) != 1:
@@ -507,6 +509,25 @@ def _check_family(d: dict[str, Any], where: str) -> None:
         if "mechanism" in d:
             _fail(where, "mechanism.kind", d["mechanism"]["kind"],
                   "not used by the amplifier family (a linkage needs the leg family)")
+
+
+def _check_metering(d: dict[str, Any], where: str) -> None:
+    """The metering family (THEORY §9): the amplifier's one linear actuator, any valve arrangement and
+    supply (derive/metering.py, derive/reservoir_plant.py)."""
+    acts = d["actuators"]
+    if len(acts) != 1:
+        _fail(where, "actuators", sorted(acts), "the metering family drives exactly one actuator")
+    (a_name, a), = acts.items()
+    if a["mount"]["kind"] != "linear":
+        _fail(where, f"actuators.{a_name}.mount.kind", a["mount"]["kind"], "allowed: 'linear' with the metering family")
+    if d["master"]["kind"] != "none":
+        _fail(where, "master.kind", d["master"]["kind"], "allowed: 'none' with the metering family")
+    if "mechanism" in d:
+        _fail(where, "mechanism.kind", d["mechanism"]["kind"], "not used by the metering family")
+    s = d["supply"]
+    if s["kind"] == "reservoir" and s["charge_pressure"] < d["ambient"]["Po"]:
+        _fail(where, "supply.charge_pressure", s["charge_pressure"],
+              f"allowed range [{d['ambient']['Po']:g}, 1e+08] Pa: at least ambient.Po")
 
 
 def load_model(path: str | Path, note=sys.stderr) -> Model:

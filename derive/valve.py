@@ -108,8 +108,23 @@ def five_three_flows(P1, P2, T1, T2, u, Ps, gas: Gas, r_lam) -> tuple[sp.Expr, s
     return mdot1, mdot2
 
 
+def three_two_flow(P, T, u, Ps, gas: Gas, r_lam) -> sp.Expr:
+    """Inflow into a chamber through its own 3/2 valve with signed opening ``u`` [THEORY §2, §9; S-struct ch. 8].
+
+    ``u > 0``: supply -> chamber; ``u < 0``: chamber -> ambient; ``u = 0``: closed. Same law as the 5/3
+    valve's chamber-1 path, ``mdot = u Psi(Ps, P, T)`` for ``u >= 0`` and ``u Psi(P, Po, T)`` for ``u < 0``,
+    with the supply pressure ``Ps`` an argument: the controller passes the *measured* supply pressure
+    ``Ps_hat`` (THEORY §9: a constant supply pressure biases any efficiency comparison). Upstream
+    temperature the chamber's, as the design model of [S p. 31]. NaN-safe like :func:`mass_flux`
+    (tests/test_valve.py::test_three_two_*)."""
+    opening = u >= 0
+    up = sp.Piecewise((Ps, opening), (P, True))
+    down = sp.Piecewise((P, opening), (gas.Po, True))
+    return u * mass_flux(up, down, T, gas, r_lam)
+
+
 def functions(model) -> list:
-    """The valve functions every model emits."""
+    """The valve functions every model emits (with a 3/2 pair also ``valve_flow_32``)."""
     from .gas import exact
     from .spec import FunctionSpec, Port, scalar_symbols
 
@@ -141,7 +156,21 @@ def functions(model) -> list:
         symbols=s,
         sympy_outputs={"mdot1": mdot1, "mdot2": mdot2},
     )
-    return [single, pair]
+    if model["valve"].get("kind", "5/3") == "5/3":
+        return [single, pair]
+    s32 = scalar_symbols("P T u Ps")
+    three_two = FunctionSpec(
+        name="valve_flow_32",
+        doc="inflow into a chamber through its 3/2 valve, supply pressure an input (the measured Ps_hat)",
+        source="[S-struct ch. 8] THEORY §2, §9; tests/test_valve.py::test_three_two_*",
+        inputs=[Port("P", "Pa", "chamber pressure"), Port("T", "K", "chamber temperature"),
+                Port("u", "m^2", "signed opening: > 0 supply -> chamber, < 0 chamber -> ambient"),
+                Port("Ps", "Pa", "supply pressure (measured)")],
+        outputs=[Port("mdot", "kg/s", "inflow into the chamber")],
+        symbols=s32,
+        sympy_outputs={"mdot": three_two_flow(s32["P"], s32["T"], s32["u"], s32["Ps"], gas, r_lam)},
+    )
+    return [single, three_two]
 
 
 # ---------------------------------------------------------------------------------------------

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     129b7034976557a17450af6305ddf6310e0e8e20b6a3aecd55768df088369040
- * generator hash: c0618601c6afb974034a53c0810db59952ad39568042a0fc74e5d5e2f89e50ae
+ * generator hash: dbe2c60c87d4914ed9a2bdcfe9929fe3edf37fd4674361521c054c62406c50c0
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
