@@ -11,6 +11,7 @@
     pneupass upgrade FILE ...                   rewrite 0.1 single-rig model files in the system form
     pneupass demo [--all] [--out DIR]           the hard-surface scenario: figures, metrics, log under out/
     pneupass campaign SPEC.toml [--scheduler ADDRESS] [--runs N] [--out DIR]   randomised study on Dask
+    pneupass experiment operation-time MODEL_5_3 MODEL_3_2 [--task press|lift|reverse]   THEORY §9; one JSON object
 
 Usage errors exit with code 2 and a one-line message that lists the valid names.
 """
@@ -292,6 +293,24 @@ def _cmd_campaign(args) -> int:
     return 0
 
 
+def _cmd_experiment(args) -> int:
+    """THEORY §9's operation-time experiment (runtime/experiment.py); one JSON object on stdout."""
+    from .experiment import ExperimentError, operation_time
+    from .library import UsageError
+    from .scenarios import ScenarioError
+
+    tasks = args.task or ["press", "lift", "reverse"]
+    try:
+        out = operation_time(args.model_53, args.model_32, tasks, max_time=args.max_time, volume=args.volume,
+                             charge=args.charge, figure=args.figure)
+    except (ExperimentError, ScenarioError, UsageError) as exc:
+        return _fail(str(exc))
+    if "figure" in out:
+        print(f"pneupass: experiment: figure written to {out['figure']}", file=sys.stderr)
+    print(json.dumps(out))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pneupass", description="Passive pneumatic controllers: derive, generate C, run.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -374,6 +393,19 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--progress", action=argparse.BooleanOptionalAction, default=True,
                     help="progress bar on stderr (default: on)")
     cp.set_defaults(run=_cmd_campaign)
+    ex = sub.add_parser("experiment", help="THEORY §9's operation-time experiment: 5/3 valve against a 3/2 pair "
+                        "from the same reservoir; prints one JSON object")
+    ex.add_argument("experiment", choices=("operation-time",))
+    ex.add_argument("model_53", metavar="MODEL_5_3", help="a model with a 5/3 valve and a supply reservoir")
+    ex.add_argument("model_32", metavar="MODEL_3_2", help="a model with a 3/2 valve pair and a supply reservoir")
+    ex.add_argument("--task", action="append", choices=("press", "lift", "reverse"),
+                    help="task (repeatable; default: all three)")
+    ex.add_argument("--max-time", type=float, default=600.0, help="longest simulated time per run, s (default 600)")
+    ex.add_argument("--volume", type=float, help="reservoir volume, m^3 (default: the model's)")
+    ex.add_argument("--charge", type=float, help="reservoir charge pressure, Pa absolute (default: the model's)")
+    ex.add_argument("--figure", metavar="FILE", default="out/operation_time.png",
+                    help="reservoir pressure and tracking error against time (default out/operation_time.png)")
+    ex.set_defaults(run=_cmd_experiment)
     return p
 
 
