@@ -33,10 +33,13 @@ With ``u1 = u = -u2`` the requirement is hpa.py's ``Gam(s) u = N`` (tests/test_m
 the step's mean opening plus the lag's tail, ``G_i = Psi_i(sign) Phi_i u``), summed, minus the
 virtual exchange at the mid-step virtual velocity, must not exceed ``avail = (E_f - E_min)/dt``.
 If the stage-2 pair violates it, both valves move along ``u(th) = u0 + th (r - u0)`` towards ``r_i``,
-the setting in ``{-u_max, 0, u_max}`` of least committed power; the total is piecewise linear in
-``th`` with at most four kinks (two per valve: mean and end opening through zero), so the smallest
-feasible ``th`` is found exactly on the five segments; first with ``beta = 1``, then ``beta = 0``;
-else both valves close (hpa.py's rule, docs/theory.md "the flywheel bound"). Status bits, the
+the setting in ``{-u_max, 0, u_max}`` of least committed power. THEORY §9 takes the smallest
+feasible ``th`` (the power is piecewise linear with up to four kinks); here ``th`` is where the
+chord of a convex majorant ``Q >= P`` (each branch term ``g(sign l) l <= max(g+ l, g- l)``) meets
+the limit, which is feasible but may stop short of the smallest ``th``; else ``th = 1`` if that is
+feasible. The exact search cost 380 more operations and broke the 16 KB firmware text budget of
+the adiabatic controller (docs/theory.md "The bound over two valves"). First with ``beta = 1``,
+then ``beta = 0``; else both valves close (hpa.py's rule, docs/theory.md "the flywheel bound"). Status bits, the
 anti-windup (on saturation of the drive valve, a limited bound or ``beta < 1``) and the energy
 bookkeeping are the amplifier's, so ``g >= 0`` is proved by the same certificate
 (tests/test_metering.py).
@@ -148,33 +151,24 @@ def _step_five_three(d: Design, s_raw, m_raw, prm):
         d.Ps = d.Ps_nominal
 
 
-def _sort4(v):
-    """Four values in increasing order (a five-comparator network of fmin/fmax: branch-free C)."""
-    a, b, c, e = v
-
-    def cs(p, q):
-        return ca.fmin(p, q), ca.fmax(p, q)
-
-    a, b = cs(a, b)
-    c, e = cs(c, e)
-    a, c = cs(a, c)
-    b, e = cs(b, e)
-    b, c = cs(b, c)
-    return a, b, c, e
+def _majorant(cmd, u_valve, g_plus, g_minus, alpha, hold, lag_ratio):
+    """A convex upper bound of hpa.py ``_committed_power`` in ``cmd``: each branch-selected term
+    ``g(sign l) l`` (``l`` the mean or the end opening, linear in ``cmd``) is at most
+    ``max(g_plus l, g_minus l)``, which is convex; equal to it where the branch with the larger
+    slope is the one taken."""
+    mean = (1 - alpha) * cmd + alpha * u_valve
+    end = (1 - hold) * cmd + hold * u_valve
+    return ca.fmax(g_plus * mean, g_minus * mean) + lag_ratio * ca.fmax(g_plus * end, g_minus * end)
 
 
-def _first_feasible_theta(power_of_theta, rhs, kinks):
-    """Smallest ``th`` in [0, 1] with ``power_of_theta(th) <= rhs`` for a piecewise linear power with
-    its kinks at ``kinks`` (clipped into [0, 1]); returns ``(th, feasible)``."""
-    pts = [ca.SX(0.0)] + list(_sort4([ca.fmin(ca.fmax(k, 0.0), 1.0) for k in kinks])) + [ca.SX(1.0)]
-    best = ca.SX(BIG)
-    for a, b in zip(pts[:-1], pts[1:]):
-        pa, pb = power_of_theta(a), power_of_theta(b)
-        fall = pa - pb
-        cross = a + (pa - rhs) / ca.if_else(fall > 0, fall, 1.0) * (b - a)
-        th = ca.if_else(pa <= rhs, a, ca.if_else(pb <= rhs, ca.fmin(ca.fmax(cross, a), b), BIG))
-        best = ca.fmin(best, th)
-    return best, best <= 1.0
+def _feasible_theta(p0, p1, q0, q1, rhs):
+    """A ``th`` in [0, 1] along the path with committed power ``<= rhs`` (docs/theory.md "The bound
+    over two valves"): 0 if the stage-2 pair ``p0 = P(0)`` is feasible; else the chord of the convex
+    majorant ``Q >= P`` through ``q0 = Q(0)``, ``q1 = Q(1)``, where ``Q(th) <= rhs`` (so ``P <= rhs``);
+    else 1 if ``p1 = P(1) <= rhs``; returns ``(th, feasible)``."""
+    chord = (q0 - rhs) / ca.if_else(q0 - q1 > 0, q0 - q1, 1.0)
+    th = ca.if_else(p0 <= rhs, 0.0, ca.if_else(q1 <= rhs, ca.fmin(ca.fmax(chord, 0.0), 1.0), 1.0))
+    return th, ca.logic_or(p0 <= rhs, ca.logic_or(q1 <= rhs, p1 <= rhs))
 
 
 def _pair_measurements_ok(d, m_raw):
@@ -306,26 +300,23 @@ def _step_pair(d: Design, s_raw, m_raw, prm):
 
     r1, r2 = least(power1), least(power2)
 
-    def along(th):
-        return u1_des + th * (r1 - u1_des), u2_des + th * (r2 - u2_des)
+    def majorant1(cmd):
+        return _majorant(cmd, uv1, g["1+"], g["1-"], alpha, hold, lag_ratio)
 
-    def theta_of(cmd, u0, r):
-        span = r - u0
-        return ca.if_else(ca.fabs(span) > 1e-15 * d.u_max, (cmd - u0) / ca.if_else(ca.fabs(span) > 0, span, 1.0), -1.0)
+    def majorant2(cmd):
+        return _majorant(cmd, uv2, g["2+"], g["2-"], alpha, hold, lag_ratio)
 
-    kinks = []
-    for u0, r, uv in ((u1_des, r1, uv1), (u2_des, r2, uv2)):
-        for k in (-alpha * uv / (1 - alpha), -hold * uv / (1 - hold)):
-            kinks.append(theta_of(k, u0, r))
+    def along(th):  # clamped: u0 + th (r - u0) may round past u_max
+        def sat(v):
+            return ca.fmin(ca.fmax(v, -d.u_max), d.u_max)
+        return sat(u1_des + th * (r1 - u1_des)), sat(u2_des + th * (r2 - u2_des))
+
     avail = (E_f - prm["E_min"]) / dt
     xv_dot_mid = xv_dot + 0.5 * dt * (prm["rho"] * f - Fa) / prm["Mv"]
-
-    def total(th):
-        c1_, c2_ = along(th)
-        return power1(c1_) + power2(c2_)
-
-    th_1, feasible_1 = _first_feasible_theta(total, avail + Fa * xv_dot_mid, kinks)
-    th_0, feasible_0 = _first_feasible_theta(total, avail, kinks)
+    p0, p1 = power1(u1_des) + power2(u2_des), power1(r1) + power2(r2)
+    q0, q1 = majorant1(u1_des) + majorant2(u2_des), majorant1(r1) + majorant2(r2)
+    th_1, feasible_1 = _feasible_theta(p0, p1, q0, q1, avail + Fa * xv_dot_mid)
+    th_0, feasible_0 = _feasible_theta(p0, p1, q0, q1, avail)
     beta = ca.if_else(feasible_1, 1.0, 0.0)
     th = ca.if_else(feasible_1, th_1, th_0)
     cmd1, cmd2 = along(th)

@@ -90,3 +90,35 @@ def test_emitted_subsonic_form_equals_the_textbook_law():
         a = sp.N(valve.isentropic_shape_of_drop(dd, g), 40)
         b = sp.N(valve.isentropic_shape(1 - dd, g), 40)
         assert abs(a - b) < 1e-35 * abs(b)
+
+
+def test_three_two_valve_meters_one_chamber_from_the_given_supply():
+    """The 3/2 valve (THEORY §2, §9): ``u > 0`` supply -> chamber with the supply pressure an input,
+    ``u < 0`` chamber -> ambient, closed at 0; the same law as valve_flow on the selected path."""
+    from runtime import load
+
+    c = load("hpa_im_iso", "double")
+    Po = 101325.0
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        P, T, Ps, u = rng.uniform(0.9e5, 7e5), rng.uniform(260, 340), rng.uniform(1.5e5, 8e5), rng.uniform(1e-8, 5e-6)
+        fill = c.valve_flow_32(P=P, T=T, u=u, Ps=Ps)["mdot"]
+        assert fill == pytest.approx(c.valve_flow(Pu=Ps, Pd=P, Tu=T, u=u)["mdot"], rel=1e-14)
+        assert np.sign(fill) == np.sign(Ps - P)  # reverses when the chamber is above the supply
+        vent = c.valve_flow_32(P=P, T=T, u=-u, Ps=Ps)["mdot"]
+        assert vent == pytest.approx(-c.valve_flow(Pu=P, Pd=Po, Tu=T, u=u)["mdot"], rel=1e-14)
+        assert c.valve_flow_32(P=P, T=T, u=0.0, Ps=Ps)["mdot"] == 0.0
+    # the supply pressure is an input, not the model's constant
+    a = c.valve_flow_32(P=3e5, T=293.15, u=1e-6, Ps=6e5)["mdot"]
+    b = c.valve_flow_32(P=3e5, T=293.15, u=1e-6, Ps=4e5)["mdot"]
+    assert a > b > 0
+
+
+def test_three_two_valve_is_finite_on_degenerate_inputs():
+    from runtime import load
+
+    c = load("hpa_im_iso", "double")
+    for P in (1e3, 101325.0, 6e5, 1e7):
+        for Ps in (1e3, 101325.0, P, 1e7):
+            for u in (-5e-6, -1e-300, 0.0, 1e-300, 5e-6):
+                assert math.isfinite(c.valve_flow_32(P=P, T=293.15, u=u, Ps=Ps)["mdot"])

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     abfb67ebcc74dfe04f90366c45b3ec53f100de06fc7c30244c1dd63987b78588
- * generator hash: dbe2c60c87d4914ed9a2bdcfe9929fe3edf37fd4674361521c054c62406c50c0
+ * generator hash: a110f33bbbbb94c68fa6e282d3f82b9a59c176766c4cb51bf4a783b742a6c7a5
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -21,7 +21,7 @@
  *   port_gains                      992
  *   energy_rates                    875
  *   controller_init                 410
- *   controller_step                2356
+ *   controller_step                2026
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_IM_ADB_H
@@ -298,10 +298,10 @@ int hpa_im_adb_controller_init(const double *in, double *out);
 /* hpa_im_adb_controller_step: one fixed-step update of the passive amplifier on two 3/2 valves, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[14] (mixed), meas[6] (mixed), params[21] (mixed)
  *   out: u[2] (m^2), next_state[14] (mixed), diag[27] (mixed), command[2] (m^2)
- *   operations: 2356 (add 601, mul 489, div 122, sqrt 8, transcendental 69, compare 615, select 452) */
+ *   operations: 2026 (add 505, mul 451, div 106, sqrt 8, transcendental 69, compare 521, select 366) */
 #define HPA_IM_ADB_CONTROLLER_STEP_N_IN 41
 #define HPA_IM_ADB_CONTROLLER_STEP_N_OUT 45
-#define HPA_IM_ADB_CONTROLLER_STEP_N_WORK 150  /* scalar temporaries on the stack */
+#define HPA_IM_ADB_CONTROLLER_STEP_N_WORK 149  /* scalar temporaries on the stack */
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1

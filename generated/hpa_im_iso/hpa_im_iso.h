@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     ccc66fc322b149d46192091005d2074ab3e1db5cdb10ca5d785e4dd716d46381
- * generator hash: dbe2c60c87d4914ed9a2bdcfe9929fe3edf37fd4674361521c054c62406c50c0
+ * generator hash: a110f33bbbbb94c68fa6e282d3f82b9a59c176766c4cb51bf4a783b742a6c7a5
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 160
- *   controller_step                1836
+ *   controller_step                1506
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_IM_ISO_H
@@ -298,10 +298,10 @@ int hpa_im_iso_controller_init(const double *in, double *out);
 /* hpa_im_iso_controller_step: one fixed-step update of the passive amplifier on two 3/2 valves, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[14] (mixed), meas[6] (mixed), params[21] (mixed)
  *   out: u[2] (m^2), next_state[14] (mixed), diag[27] (mixed), command[2] (m^2)
- *   operations: 1836 (add 496, mul 325, div 75, sqrt 6, transcendental 17, compare 525, select 392) */
+ *   operations: 1506 (add 400, mul 287, div 59, sqrt 6, transcendental 17, compare 431, select 306) */
 #define HPA_IM_ISO_CONTROLLER_STEP_N_IN 41
 #define HPA_IM_ISO_CONTROLLER_STEP_N_OUT 45
-#define HPA_IM_ISO_CONTROLLER_STEP_N_WORK 139  /* scalar temporaries on the stack */
+#define HPA_IM_ISO_CONTROLLER_STEP_N_WORK 138  /* scalar temporaries on the stack */
 #define HPA_IM_ISO_CONTROLLER_STEP_IN_STATE 0
 #define HPA_IM_ISO_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_IM_ISO_CONTROLLER_STEP_IN_STATE_XV_DOT 1
