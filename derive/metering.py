@@ -222,7 +222,7 @@ def _step_pair(d: Design, s_raw, m_raw, prm):
     tank_ok = ca.logic_and(s_raw["E_f"] >= -1e12, s_raw["E_f"] <= prm["E_max"])
     reinit = {"xv": x, "xv_dot": xdot, "f": Fh, "f_dot": 0.0, "E_f": ca.if_else(tank_ok, s_raw["E_f"], 0.0),
               "W_prev": ca.if_else(ok, W, REINIT_MARKER), "Fa_prev": Fa, "x_prev": x, "virtual_pending": 0.0,
-              "u_valve": 0.0, "xdot_f": xdot, "u_valve_2": 0.0, "low": ca.if_else(Fa >= 0, 2.0, 1.0), "dwell": 0.0}
+              "u_valve": 0.0, "xdot_f": xdot, "u_valve_2": 0.0, "low": 2.0, "dwell": 1e3}
     s = {k: ca.if_else(state_ok, s_raw[k], reinit[k]) for k in PAIR_STATE}
 
     # flywheel: hpa.py's measured, telescoping update (THEORY §6.3 item 1)
@@ -291,14 +291,15 @@ def _step_pair(d: Design, s_raw, m_raw, prm):
         return _committed_power(cmd, uv2, g["2+"], g["2-"], alpha, hold, lag_ratio)
 
     def least(power):
+        """The setting in {-u_max, 0, u_max} of least committed power, and that power."""
         best, p_best = ca.SX(0.0), power(0.0)
         for r in (-d.u_max, d.u_max):
             pr = power(r)
             better = pr < p_best
             best, p_best = ca.if_else(better, r, best), ca.if_else(better, pr, p_best)
-        return best
+        return best, p_best
 
-    r1, r2 = least(power1), least(power2)
+    (r1, p1_least), (r2, p2_least) = least(power1), least(power2)
 
     def majorant1(cmd):
         return _majorant(cmd, uv1, g["1+"], g["1-"], alpha, hold, lag_ratio)
@@ -313,7 +314,7 @@ def _step_pair(d: Design, s_raw, m_raw, prm):
 
     avail = (E_f - prm["E_min"]) / dt
     xv_dot_mid = xv_dot + 0.5 * dt * (prm["rho"] * f - Fa) / prm["Mv"]
-    p0, p1 = power1(u1_des) + power2(u2_des), power1(r1) + power2(r2)
+    p0, p1 = power1(u1_des) + power2(u2_des), p1_least + p2_least
     q0, q1 = majorant1(u1_des) + majorant2(u2_des), majorant1(r1) + majorant2(r2)
     th_1, feasible_1 = _feasible_theta(p0, p1, q0, q1, avail + Fa * xv_dot_mid)
     th_0, feasible_0 = _feasible_theta(p0, p1, q0, q1, avail)
@@ -378,13 +379,12 @@ def _step_pair(d: Design, s_raw, m_raw, prm):
 
 
 def _init(d: Design, m_raw, prm, pair: bool):
+    """hpa.py's initial state; for the pair also valve 2 closed, low chamber 2 and a dwell long
+    past, so the first step's switch already follows the force."""
     state = hpa._init(d, {k: m_raw[k] for k in hpa.MEASUREMENTS}, prm)
     if not pair:
         return state
-    ok = _pair_measurements_ok(d, m_raw)
-    m = _safe_measurements(d, m_raw, ok)
-    Fa = m["P1"] * d.A1 - m["P2"] * d.A2 - d.Po * d.Ap
-    return ca.vertcat(state, 0.0, ca.if_else(Fa >= 0, 2.0, 1.0), 1e3)
+    return ca.vertcat(state, 0.0, 2.0, 1e3)
 
 
 def describe(model) -> dict:

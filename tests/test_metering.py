@@ -248,3 +248,33 @@ def test_force_reversal_switches_twice_per_cycle_without_chatter(name):
     per_cycle = [int(sw[k:k + 1000].sum()) for k in range(1000, 8000, 1000)]
     assert all(1 <= n <= 2 for n in per_cycle), per_cycle
     assert r.metrics["passivity_certificate_min"] >= 0.0 and r.metrics["nan_count"] == 0
+
+
+EDGES = [
+    ["controller.dP_low=1e5", "controller.F_sw=0.0"], ["controller.dP_low=1.0", "controller.F_sw=1000.0"],
+    ["controller.t_dwell=0.0", "controller.k_low=1000.0"], ["controller.t_dwell=1.0", "controller.k_low=0.0"],
+    ["controller.dP_drive=5e5", "controller.fill_fraction=1.0"], ["controller.dP_drive=0.0", "controller.fill_fraction=0.0"],
+    ["plant.reservoir_volume=1e-5", "plant.reservoir_heat_transfer=0.0"],
+    ["plant.reservoir_pressure=1e8", "plant.reservoir_heat_transfer=1e6", "plant.reservoir_temperature=1000.0"],
+    ["plant.reservoir_pressure=101325.0", "plant.reservoir_temperature=100.0"],
+]
+
+
+@pytest.mark.parametrize("overrides", EDGES, ids=lambda o: ",".join(o))
+def test_every_accepted_metering_setting_keeps_the_certificate(overrides):
+    """The edges of every key the pair and the reservoir add (docs/scenarios.md): g >= 0, no NaN,
+    on the hard-surface scenario (where the bound works hardest)."""
+    from runtime.scenarios import load_scenario
+    from runtime.simulate import simulate
+
+    m = simulate(load_scenario("hpa_im_adb_wall", overrides=overrides + ["run.duration=4.0"]), progress=False).metrics
+    assert m["nan_count"] == 0 and m["passivity_certificate_min"] >= 0.0, m["passivity_certificate_min"]
+
+
+def test_docs_list_the_metering_keys():
+    from runtime.scenarios import read_manifest, schema_markdown
+
+    base = set(schema_markdown().splitlines())
+    rows = [r for r in schema_markdown(read_manifest("hpa_im_iso")).splitlines() if r not in base]
+    text = (ROOT / "docs" / "scenarios.md").read_text()
+    assert len(rows) >= 10 and all(r in text for r in rows)

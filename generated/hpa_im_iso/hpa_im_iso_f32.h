@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     ccc66fc322b149d46192091005d2074ab3e1db5cdb10ca5d785e4dd716d46381
- * generator hash: a110f33bbbbb94c68fa6e282d3f82b9a59c176766c4cb51bf4a783b742a6c7a5
+ * generator hash: 124339c8998e85accc3d89849aa7f44caec8d56f661e556140f53874bda22c94
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      235
  *   energy_rates                    111
- *   controller_init                 160
- *   controller_step                1506
+ *   controller_init                 141
+ *   controller_step                1482
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_IM_ISO_F32_H
@@ -245,10 +245,10 @@ int hpa_im_iso_f32_energy_rates(const float *in, float *out);
 /* hpa_im_iso_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3, §9; tests/test_metering.py
  *   in:  meas[6] (mixed), params[21] (mixed)
  *   out: state[14] (mixed)
- *   operations: 160 (add 49, mul 35, div 8, sqrt 1, transcendental 2, compare 39, select 26) */
+ *   operations: 141 (add 44, mul 33, div 8, sqrt 1, transcendental 2, compare 32, select 21) */
 #define HPA_IM_ISO_F32_CONTROLLER_INIT_N_IN 27
 #define HPA_IM_ISO_F32_CONTROLLER_INIT_N_OUT 14
-#define HPA_IM_ISO_F32_CONTROLLER_INIT_N_WORK 36  /* scalar temporaries on the stack */
+#define HPA_IM_ISO_F32_CONTROLLER_INIT_N_WORK 28  /* scalar temporaries on the stack */
 #define HPA_IM_ISO_F32_CONTROLLER_INIT_IN_MEAS 0
 #define HPA_IM_ISO_F32_CONTROLLER_INIT_IN_MEAS_X 0
 #define HPA_IM_ISO_F32_CONTROLLER_INIT_IN_MEAS_XDOT 1
@@ -298,10 +298,10 @@ int hpa_im_iso_f32_controller_init(const float *in, float *out);
 /* hpa_im_iso_f32_controller_step: one fixed-step update of the passive amplifier on two 3/2 valves, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[14] (mixed), meas[6] (mixed), params[21] (mixed)
  *   out: u[2] (m^2), next_state[14] (mixed), diag[27] (mixed), command[2] (m^2)
- *   operations: 1506 (add 400, mul 287, div 59, sqrt 6, transcendental 17, compare 431, select 306) */
+ *   operations: 1482 (add 397, mul 281, div 59, sqrt 6, transcendental 17, compare 421, select 301) */
 #define HPA_IM_ISO_F32_CONTROLLER_STEP_N_IN 41
 #define HPA_IM_ISO_F32_CONTROLLER_STEP_N_OUT 45
-#define HPA_IM_ISO_F32_CONTROLLER_STEP_N_WORK 138  /* scalar temporaries on the stack */
+#define HPA_IM_ISO_F32_CONTROLLER_STEP_N_WORK 139  /* scalar temporaries on the stack */
 #define HPA_IM_ISO_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_IM_ISO_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_IM_ISO_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1
