@@ -23,7 +23,7 @@ def test_eval_prints_one_json_object_with_the_flow():
 
 
 @pytest.mark.parametrize("args, listed", [
-    (("eval", "hpa_nope", "valve_flow"), "hpa_adb, hpa_iso"),
+    (("eval", "hpa_nope", "valve_flow"), ("hpa_adb, ", "hpa_iso, ")),
     (("eval", "hpa_iso", "valve_flo"), "valve_flow, valve_flows"),
     (("eval", "hpa_iso", "valve_flow", "Pu=6e5", "Pd=1e5", "Tu=293.15", "v=1e-6"), "Pu, Pd, Tu, u"),
     (("eval", "hpa_iso", "valve_flow", "Pu=6e5"), "Pu, Pd, Tu, u"),
@@ -34,7 +34,8 @@ def test_usage_errors_exit_2_with_one_line_listing_valid_names(args, listed):
     assert proc.returncode == 2
     assert proc.stdout == ""
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and listed in lines[0], proc.stderr
+    listed = (listed,) if isinstance(listed, str) else listed
+    assert len(lines) == 1 and all(w in lines[0] for w in listed), proc.stderr
 
 
 def test_list_shows_signatures():

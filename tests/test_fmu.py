@@ -164,7 +164,7 @@ def test_controller_fmu_validates_and_equals_the_runtime(model, fmus, tmp_path):
     assert [v.name for v in meas] == [f"meas.{m}" for m in result.extra["controller"].meas_names]
     r = _run_fmu(info, result, scenario, {v.name: log[f"meas_{v.name[5:]}"] for v in meas})
     columns = _controller_columns(info, result)
-    assert "u" in columns and any(c.startswith("diag_") for c in columns.values())
+    assert any(k == "u" or k.startswith("u.") for k in columns) and any(c.startswith("diag_") for c in columns.values())
     worst = {name: _relative(r[name][1:], log[col]) for name, col in columns.items()}
     # the initial controller state (controller_init at fmi2ExitInitializationMode)
     state0 = result.extra["controller_init_state"]
@@ -174,7 +174,8 @@ def test_controller_fmu_validates_and_equals_the_runtime(model, fmus, tmp_path):
     print(f"{model} controller FMU vs runtime: {len(columns)} outputs x {len(log)} steps, "
           f"max relative difference {max(worst.values()):.3g}")
     assert max(worst.values()) <= RTOL, {k: v for k, v in worst.items() if v > RTOL}
-    assert np.ptp(r["u"]) > 0 and np.ptp(log["meas_x"]) > 0  # the comparison is not of constants
+    u_vars = [k for k in columns if k == "u" or k.startswith("u.")]  # one element per valve
+    assert any(np.ptp(r[k]) > 0 for k in u_vars) and np.ptp(log["meas_x"]) > 0  # not of constants
     # before the first step the outputs are their start values (0)
     assert all(r[name][0] == 0.0 for name in columns)
 
@@ -209,7 +210,8 @@ def test_closed_loop_fmu_validates_and_equals_the_runtime(model, fmus, tmp_path)
     print(f"{model} closed-loop FMU vs runtime: {len(worst)} signals x {n} steps, "
           f"max relative difference {max(worst.values()):.3g}")
     assert max(worst.values()) <= RTOL, {k: v for k, v in worst.items() if v > RTOL}
-    assert np.ptp(r["y.x"]) > 1e-3 and np.ptp(r["u"]) > 0  # it moved
+    u_vars = [v.name for v in info.variables if v.name == "u" or v.name.startswith("u.")]  # one per valve
+    assert np.ptp(r["y.x"]) > 1e-3 and any(np.ptp(r[k]) > 0 for k in u_vars)  # it moved
     for name, q in _starts(info, result, scenario).items():  # quantised measurements are multiples of q
         if name.startswith("meas_quantum.") and q > 0:
             seen = r["meas." + name.split(".", 1)[1]][1:] / q

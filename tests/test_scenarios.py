@@ -79,7 +79,7 @@ def test_docs_table_is_the_schema():
     ("plant.friction", 1.0, ["unknown key plant.friction", "friction_coulomb"]),
     ("initial.position", 0.2, ["initial.position = 0.2", "[0, 0.1] m"]),
     ("sensors", {"noise": 1.0}, ["unknown section or key [sensors]", "[plant]"]),
-    ("model", "hpa_nope", ["model = 'hpa_nope'", "hpa_adb, hpa_iso"]),
+    ("model", "hpa_nope", ["model = 'hpa_nope'", "hpa_adb, ", "hpa_iso, "]),
 ])
 def test_a_bad_scenario_names_file_key_value_and_range(tmp_path, path, value, expected):
     data = _with(path, value)

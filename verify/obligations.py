@@ -587,7 +587,12 @@ def port_gains_on_c(ctx: Context, rng=None) -> Outcome:
     u_max = 5e-6
     u = rng.uniform(-u_max, u_max, k)
     T1, T2 = ctx.temperature(P1), ctx.temperature(P2)
-    flows = c.valve_flows.evaluate_many(P1=P1, P2=P2, T1=T1, T2=T2, u=u)
+    if "valve_flows" in c.functions:
+        flows = c.valve_flows.evaluate_many(P1=P1, P2=P2, T1=T1, T2=T2, u=u)
+    else:  # a 3/2 pair (THEORY §9): the 5/3 valve's flows are its two valves at u1 = u = -u2
+        Ps = np.full(k, ctx.Ps)
+        flows = {"mdot1": c.valve_flow_32.evaluate_many(P=P1, T=T1, u=u, Ps=Ps)["mdot"],
+                 "mdot2": c.valve_flow_32.evaluate_many(P=P2, T=T2, u=-u, Ps=Ps)["mdot"]}
     zero = np.zeros(k)
     rates = c.energy_rates.evaluate_many(x=x, xdot=zero, P1=P1, P2=P2, Fad=Fad, Fad_dot=zero,
                                          mdot1=flows["mdot1"], mdot2=flows["mdot2"])
