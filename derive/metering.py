@@ -54,7 +54,7 @@ import math
 
 import casadi as ca
 
-from . import command, hpa
+from . import command, equilibrium, hpa
 from .hpa import (BAD_MEASUREMENT, BIG, BOUND_LIMITED, CORRUPTED_STATE, DECOUPLED, GAM_FLOOR, INFEASIBLE,
                   PARAMETER_CLAMPED, REINIT_MARKER, SATURATED, STATUS_BITS, TANK_FULL, _actuator_energy,
                   _command_function, _committed_power, _components, _safe_measurements, _stage1, _state_ok,
@@ -113,6 +113,13 @@ def ranges(model) -> dict[str, tuple[float, float]]:
     return {**hpa.PARAM_RANGES, **(PAIR_RANGES if is_pair(model) else {})}
 
 
+# Newton steps of the adiabatic root: THEORY §6.2's 4 (1e-16 m over 1.02-6 bar, +-300 N), not hpa.py's 5
+# (sized for 0.8-6.5 bar, 600 N): the fifth costs 144 operations, and the adiabatic controller's text
+# is at the firmware budget (docs/theory.md "The bound over two valves");
+# tests/test_metering.py::test_root_with_four_newton_steps_*
+ROOT_ITERATIONS = 4
+
+
 class Design(hpa.Design):
     """hpa.py's design model; ``Ps`` is replaced by the measured ``Ps_hat`` while a step is built."""
 
@@ -120,6 +127,11 @@ class Design(hpa.Design):
         super().__init__(model)
         self.Ps_nominal = self.Ps
         self.pair = is_pair(model)
+
+    def offset(self, x, P1, P2, G):
+        """hpa.py's ``delta = x_d - x`` with :data:`ROOT_ITERATIONS` Newton steps (adiabatic)."""
+        return equilibrium.equilibrium_offset(x, P1, P2, G, self.cyl, self.process, self.gas,
+                                              iterations=ROOT_ITERATIONS)
 
 
 def _parameters(vec, model):

@@ -50,9 +50,10 @@ def _call(compiled, model, state, meas, gains):
 
 @pytest.mark.parametrize("name", sorted(FIVE_THREE))
 def test_five_three_law_is_the_amplifier_with_the_measured_supply(name):
-    """At ``Ps_hat`` = the model's 6 bar the metering 5/3 controller is hpa.py's amplifier exactly
-    (same valve command, state and diagnostics); at another ``Ps_hat`` every unsaturated command
-    differs (each branch of the 5/3 valve has one supply path)."""
+    """At ``Ps_hat`` = the model's 6 bar the metering 5/3 controller is hpa.py's amplifier: exactly
+    (same valve command, state and diagnostics) on the isothermal design, to the root's accuracy on
+    the adiabatic one (4 Newton steps here, 5 in hpa.py); at another ``Ps_hat`` every unsaturated
+    command differs (each branch of the 5/3 valve has one supply path)."""
     model = _model(name)
     c, ref = load(name, "double"), load(FIVE_THREE[name], "double")
     d = metering.Design(model)
@@ -64,7 +65,13 @@ def test_five_three_law_is_the_amplifier_with_the_measured_supply(name):
         u, nxt, diag = _call(c, model, state, meas, gains)
         r = ref.controller_step(state=_vec(state, hpa.STATE), meas=_vec(meas, hpa.MEASUREMENTS),
                                 params=_vec(gains, tuple(hpa.DEFAULT_GAINS)))
-        assert u[0] == r["u"] and np.array_equal(nxt, r["next_state"]) and np.array_equal(list(diag.values()), r["diag"])
+        if model.design_process == "isothermal":
+            assert u[0] == r["u"] and np.array_equal(nxt, r["next_state"])
+            assert np.array_equal(list(diag.values()), r["diag"])
+        else:
+            assert u[0] == pytest.approx(r["u"], rel=1e-9, abs=1e-12 * d.u_max)
+            assert np.allclose(nxt, r["next_state"], rtol=1e-9, atol=1e-12)
+            assert np.allclose(list(diag.values()), r["diag"], rtol=1e-8, atol=1e-9)
         meas["Ps"] = 4e5
         u2, _, _ = _call(c, model, state, meas, gains)
         if 0 < abs(u[0]) < 0.99 * d.u_max and 0 < abs(u2[0]) < 0.99 * d.u_max:
@@ -278,3 +285,31 @@ def test_docs_list_the_metering_keys():
     rows = [r for r in schema_markdown(read_manifest("hpa_im_iso")).splitlines() if r not in base]
     text = (ROOT / "docs" / "scenarios.md").read_text()
     assert len(rows) >= 10 and all(r in text for r in rows)
+
+
+@pytest.mark.parametrize("name", ["hpa_im_adb", "hpa_rs_adb"])
+def test_root_with_four_newton_steps_satisfies_the_force_balance(name):
+    """The offset delta of the adiabatic metering controllers (4 Newton steps, THEORY §6.2) puts the
+    actuator at Fad: over 1.02-6 bar, |Fad| <= 300 N and the stroke, to 1e-12 of the chamber forces."""
+    model = _model(name)
+    c = load(name, "double")
+    d = metering.Design(model)
+    pair = metering.is_pair(model)
+    S, D, P = _names(model)
+    gains = dict(metering.gains(model), E_max=1e7)
+    rng = np.random.default_rng(33)
+    worst, checked = 0.0, 0
+    for _ in range(3000):
+        state, meas = _point(rng, d, pair)
+        meas.update(x=rng.uniform(0.0, d.stroke), P1=rng.uniform(1.02e5, 6e5), P2=rng.uniform(1.02e5, 6e5))
+        state["xv"] = meas["x"] + rng.uniform(-0.03, 0.03)
+        _, _, diag = _call(c, model, state, meas, gains)
+        if abs(diag["Fad"]) > 300:
+            continue
+        y1, y2 = d.L1o + meas["x"], d.L2o - meas["x"]
+        delta = diag["delta"]
+        a, b = meas["P1"] * d.A1, meas["P2"] * d.A2
+        force = a * (1 + delta / y1) ** -d.n - b * (1 - delta / y2) ** -d.n - d.Po * d.Ap
+        worst = max(worst, abs(force - diag["Fad"]) / (a + b))
+        checked += 1
+    assert checked > 1000 and worst < 1e-12, (checked, worst)

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     abfb67ebcc74dfe04f90366c45b3ec53f100de06fc7c30244c1dd63987b78588
- * generator hash: 124339c8998e85accc3d89849aa7f44caec8d56f661e556140f53874bda22c94
+ * generator hash: 119f3cdf9ac61ddd49e9ff5019d46d1d96e6d5d55b2749b47e9d44a1eb8715bb
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      992
  *   energy_rates                    875
- *   controller_init                 391
- *   controller_step                2002
+ *   controller_init                 343
+ *   controller_step                1906
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_IM_ADB_F32_H
@@ -245,7 +245,7 @@ int hpa_im_adb_f32_energy_rates(const float *in, float *out);
 /* hpa_im_adb_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3, §9; tests/test_metering.py
  *   in:  meas[6] (mixed), params[21] (mixed)
  *   out: state[14] (mixed)
- *   operations: 391 (add 98, mul 106, div 32, sqrt 1, transcendental 26, compare 77, select 51) */
+ *   operations: 343 (add 87, mul 93, div 27, sqrt 1, transcendental 22, compare 68, select 45) */
 #define HPA_IM_ADB_F32_CONTROLLER_INIT_N_IN 27
 #define HPA_IM_ADB_F32_CONTROLLER_INIT_N_OUT 14
 #define HPA_IM_ADB_F32_CONTROLLER_INIT_N_WORK 30  /* scalar temporaries on the stack */
@@ -298,7 +298,7 @@ int hpa_im_adb_f32_controller_init(const float *in, float *out);
 /* hpa_im_adb_f32_controller_step: one fixed-step update of the passive amplifier on two 3/2 valves, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[14] (mixed), meas[6] (mixed), params[21] (mixed)
  *   out: u[2] (m^2), next_state[14] (mixed), diag[27] (mixed), command[2] (m^2)
- *   operations: 2002 (add 502, mul 445, div 106, sqrt 8, transcendental 69, compare 511, select 361) */
+ *   operations: 1906 (add 480, mul 419, div 96, sqrt 8, transcendental 61, compare 493, select 349) */
 #define HPA_IM_ADB_F32_CONTROLLER_STEP_N_IN 41
 #define HPA_IM_ADB_F32_CONTROLLER_STEP_N_OUT 45
 #define HPA_IM_ADB_F32_CONTROLLER_STEP_N_WORK 150  /* scalar temporaries on the stack */

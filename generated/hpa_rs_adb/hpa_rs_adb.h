@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     4fc43b991c9f86a269da7292f90abe5ea5f61129127654cf7b69a50a96780c25
- * generator hash: 124339c8998e85accc3d89849aa7f44caec8d56f661e556140f53874bda22c94
+ * generator hash: 119f3cdf9ac61ddd49e9ff5019d46d1d96e6d5d55b2749b47e9d44a1eb8715bb
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      992
  *   energy_rates                    875
- *   controller_init                 391
- *   controller_step                1844
+ *   controller_init                 343
+ *   controller_step                1748
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ADB_H
@@ -247,7 +247,7 @@ int hpa_rs_adb_energy_rates(const double *in, double *out);
 /* hpa_rs_adb_controller_init: initial controller state from the first measurement. [R] THEORY §6.3, §9; tests/test_metering.py
  *   in:  meas[6] (mixed), params[15] (mixed)
  *   out: state[11] (mixed)
- *   operations: 391 (add 98, mul 106, div 32, sqrt 1, transcendental 26, compare 77, select 51) */
+ *   operations: 343 (add 87, mul 93, div 27, sqrt 1, transcendental 22, compare 68, select 45) */
 #define HPA_RS_ADB_CONTROLLER_INIT_N_IN 21
 #define HPA_RS_ADB_CONTROLLER_INIT_N_OUT 11
 #define HPA_RS_ADB_CONTROLLER_INIT_N_WORK 29  /* scalar temporaries on the stack */
@@ -291,7 +291,7 @@ int hpa_rs_adb_controller_init(const double *in, double *out);
 /* hpa_rs_adb_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[15] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1844 (add 466, mul 395, div 111, sqrt 8, transcendental 69, compare 481, select 314) */
+ *   operations: 1748 (add 444, mul 369, div 101, sqrt 8, transcendental 61, compare 463, select 302) */
 #define HPA_RS_ADB_CONTROLLER_STEP_N_IN 32
 #define HPA_RS_ADB_CONTROLLER_STEP_N_OUT 35
 #define HPA_RS_ADB_CONTROLLER_STEP_N_WORK 155  /* scalar temporaries on the stack */
