@@ -142,9 +142,24 @@ def _reference(cycles):
             float(np.sqrt(np.mean([c["rms_F"] ** 2 for c in ref]))))
 
 
+def first_failure(cycles) -> int | None:
+    """The first cycle (1-based) after the reference cycles whose RMS ``x - xv`` or ``Fa - Fad`` is above
+    :data:`FAIL_FACTOR` times its RMS over :data:`REFERENCE_CYCLES`; None while there is none."""
+    ref = _reference(cycles)
+    if ref[0] is None:
+        return None
+    for i, c in enumerate(cycles[REFERENCE_CYCLES[1]:], start=REFERENCE_CYCLES[1] + 1):
+        if c["rms_x"] > FAIL_FACTOR * ref[0] or c["rms_F"] > FAIL_FACTOR * ref[1]:
+            return i
+    return None
+
+
 def run_task(model: str, task: str, max_time: float = 600.0, volume: float | None = None,
-             charge: float | None = None, progress=sys.stderr) -> Run:
-    """One model on one task until it fails or ``max_time`` is reached."""
+             charge: float | None = None, progress="stderr") -> Run:
+    """One model on one task until it fails or ``max_time`` is reached; progress lines go to
+    ``progress`` (a stream, "stderr", or None) after the first chunk, every 2 s and at the end."""
+    if progress == "stderr":
+        progress = sys.stderr
     from .closed_loop import ClosedLoop
 
     scenario = task_scenario(model, task, max_time, volume, charge)
@@ -277,14 +292,9 @@ def run_task(model: str, task: str, max_time: float = 600.0, volume: float | Non
         run.trace_P_r.extend(plant_col(truth, reservoir["pressure"])[::step].tolist())
         run.trace_err.extend(ex[::step].tolist())
         k0 = k1
-        ref = _reference(run.cycles)
-        if ref[0] is not None and run.failed_cycle is None:
-            for i, c in enumerate(run.cycles[REFERENCE_CYCLES[1]:], start=REFERENCE_CYCLES[1] + 1):
-                if c["rms_x"] > FAIL_FACTOR * ref[0] or c["rms_F"] > FAIL_FACTOR * ref[1]:
-                    run.failed_cycle = i
-                    break
+        run.failed_cycle = first_failure(run.cycles)
         now = time.perf_counter()
-        if progress is not None and (now - last_report >= 2.0 or run.failed_cycle):
+        if progress is not None and (now - last_report >= 2.0 or run.failed_cycle or k0 == chunk or k1 >= n_total):
             last_report = now
             P_r = plant_col(truth, reservoir["pressure"])[-1]
             print(f"pneupass: experiment: {task} on {model}: {k1 / rate:5.0f} s simulated, reservoir "
@@ -300,7 +310,7 @@ def run_task(model: str, task: str, max_time: float = 600.0, volume: float | Non
 
 def operation_time(model_53: str, model_32: str, tasks=TASKS, max_time: float = 600.0,
                    volume: float | None = None, charge: float | None = None, figure: str | None = None,
-                   progress=sys.stderr) -> dict[str, Any]:
+                   progress="stderr") -> dict[str, Any]:
     """The experiment's JSON object: ``{"tasks": {task: {"ratio": ..., ...}}, ...}``."""
     out: dict[str, Any] = {"models": {"5/3": model_53, "3/2 pair": model_32},
                            "frequency": FREQUENCY, "amplitude": AMPLITUDE, "rho": RHO,

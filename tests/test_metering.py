@@ -313,3 +313,14 @@ def test_root_with_four_newton_steps_satisfies_the_force_balance(name):
         worst = max(worst, abs(force - diag["Fad"]) / (a + b))
         checked += 1
     assert checked > 1000 and worst < 1e-12, (checked, worst)
+
+
+@pytest.mark.parametrize("scenario", ["hpa_im_iso_wall", "hpa_im_adb_wall", "hpa_rs_adb_wall"])
+def test_float32_controller_on_the_truth_plant(scenario):
+    """The firmware's code (float32 C) against the double plant: passive, co-ordinated, no NaN."""
+    from runtime.scenarios import load_scenario
+    from runtime.simulate import simulate
+
+    m = simulate(load_scenario(ROOT / "scenarios" / f"{scenario}.toml"), progress=False, flavour="float32").metrics
+    assert m["flavour"] == "float32" and m["nan_count"] == 0
+    assert m["passivity_certificate_min"] >= 0.0 and m["rms_position_error"] <= 2.0e-3, m
