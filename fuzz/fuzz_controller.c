@@ -209,18 +209,20 @@ int main(int argc, char **argv)
         c.missed_bad_measurement++;
         report("bad measurement without status bit", c.calls, in, out, FZ_OUT_STATUS);
       }
-      if ((status & FZ_BIT_BAD_MEAS) && out[FZ_OUT_U] != 0) {
-        c.open_valve_on_bad_measurement++;
-        report("valve open on a bad measurement", c.calls, in, out, FZ_OUT_U);
-      }
+      for (int v = 0; v < FZ_N_U; ++v)
+        if ((status & FZ_BIT_BAD_MEAS) && out[FZ_OUT_U + v] != 0) {
+          c.open_valve_on_bad_measurement++;
+          report("valve open on a bad measurement", c.calls, in, out, FZ_OUT_U + v);
+        }
       if (bad_state && !(status & FZ_BIT_CORRUPT)) {
         c.missed_corrupted_state++;
         report("corrupted state without status bit", c.calls, in, out, FZ_OUT_STATUS);
       }
-      if ((status & FZ_BIT_CORRUPT) && out[FZ_OUT_U] != 0) {
-        c.open_valve_on_corrupted_state++;
-        report("valve open on a corrupted state", c.calls, in, out, FZ_OUT_U);
-      }
+      for (int v = 0; v < FZ_N_U; ++v)
+        if ((status & FZ_BIT_CORRUPT) && out[FZ_OUT_U + v] != 0) {
+          c.open_valve_on_corrupted_state++;
+          report("valve open on a corrupted state", c.calls, in, out, FZ_OUT_U + v);
+        }
       if (FZ_BIT_CLAMPED && bad_param && !(status & FZ_BIT_CLAMPED)) {
         c.missed_parameter_clamp++;
         report("parameter out of range without status bit", c.calls, in, out, FZ_OUT_STATUS);

@@ -51,7 +51,9 @@ CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-g", "-O1", "-ffp-contract=off")
 SEGMENT = 8  # consecutive control steps per recorded segment (one fuzz sequence)
 # beyond these magnitudes a value is outside every accepted measurement / state / parameter of the
 # family (derive/hpa.py: measurements within 1e7, state within 1e12, parameters within 1e12)
-FAMILY_LIMITS = {"amplifier": {"meas": 1e8, "state": 1e13, "param": 1e13}}
+FAMILY_LIMITS = {"amplifier": {"meas": 1e8, "state": 1e13, "param": 1e13},
+                 # derive/metering.py: hpa.py's ranges, the supply pressure within 1e7 Pa, its own gains within 1e7
+                 "metering": {"meas": 1e8, "state": 1e13, "param": 1e13}}
 FLAVOURS = {"double": ("double", "", "DBL"), "float32": ("float", "_f32", "FLT")}
 SAN_ENV = {"ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1:abort_on_error=0",
            "UBSAN_OPTIONS": "print_stacktrace=1:halt_on_error=1"}
@@ -77,7 +79,7 @@ def controller_layout(manifest: dict) -> dict:
             "state": ins["state"]["offset"], "n_state": ins["state"]["shape"][0],
             "meas": ins["meas"]["offset"], "n_meas": ins["meas"]["shape"][0],
             "params": ins["params"]["offset"], "n_params": ins["params"]["shape"][0],
-            "u": outs["u"]["offset"], "next": outs["next_state"]["offset"],
+            "u": outs["u"]["offset"], "n_u": outs["u"]["shape"][0], "next": outs["next_state"]["offset"],
             "status": outs["diag"]["offset"] + status}
 
 
@@ -157,6 +159,7 @@ def fuzz_config(model: str, flavour: str, folder: Path) -> Path:
         f"#define FZ_PARAMS {lay['params']}",
         f"#define FZ_N_PARAMS {lay['n_params']}",
         f"#define FZ_OUT_U {lay['u']}",
+        f"#define FZ_N_U {lay['n_u']}",  # one element per valve (a 3/2 pair has two)
         f"#define FZ_OUT_NEXT {lay['next']}",
         f"#define FZ_OUT_STATUS {lay['status']}",
         f"#define FZ_BIT_BAD_MEAS {bits.get('bad_measurement', 1)}",
