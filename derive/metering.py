@@ -12,6 +12,9 @@ copied; THEORY §6). What differs:
 
 **5/3 valve** (``valve.kind = "5/3"``): hpa.py's stage 2 and bound, with ``Ps_hat``.
 
+**Adiabatic root**: 4 Newton steps (THEORY §6.2) where hpa.py takes 5, to keep the adiabatic
+controllers inside the 16 KB firmware text budget (:data:`ROOT_ITERATIONS`).
+
 **Two 3/2 valves** (``valve.kind = "3/2 pair"``, ``u = (u1, u2)``, ``u_i > 0`` supply -> ``i``,
 ``u_i < 0`` ``i`` -> ambient), THEORY §9 with the adiabatic design as in §6::
 
@@ -42,7 +45,8 @@ the adiabatic controller (docs/theory.md "The bound over two valves"). First wit
 then ``beta = 0``; else both valves close (hpa.py's rule, docs/theory.md "the flywheel bound"). Status bits, the
 anti-windup (on saturation of the drive valve, a limited bound or ``beta < 1``) and the energy
 bookkeeping are the amplifier's, so ``g >= 0`` is proved by the same certificate
-(tests/test_metering.py).
+(tests/test_metering.py: edges of every setting; tests/test_metering_suite.py: 24 randomised
+runs per model).
 
 Transcendental calls: the pair needs the same four path fluxes as the 5/3 law (supply -> 1,
 1 -> ambient, supply -> 2, 2 -> ambient) and the same quotients; the low chamber's terms select

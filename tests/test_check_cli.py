@@ -38,4 +38,4 @@ def test_a_failing_obligation_is_reported_and_exits_1():
 
 def test_unknown_model_is_a_usage_error():
     proc = subprocess.run([PNEUPASS, "check", "hpa_nope"], capture_output=True, text=True, cwd=ROOT)
-    assert proc.returncode == 2 and "hpa_adb, hpa_iso" in proc.stderr
+    assert proc.returncode == 2 and "hpa_adb, " in proc.stderr and "hpa_iso, " in proc.stderr

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     f39c803f5c744aba5b71210aa9989a039ca4678bd999a70d938733a215b8a5b9
- * generator hash: 119f3cdf9ac61ddd49e9ff5019d46d1d96e6d5d55b2749b47e9d44a1eb8715bb
+ * generator hash: 2a1540c4aa46e4ad233ea6f9709b089966ed7120936845db8d5c0fc9f39d468a
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: 119f3cdf9ac61ddd49e9ff5019d46d1d96e6d5d55b2749b47e9d44a1eb8715bb
+ * generator hash: 2a1540c4aa46e4ad233ea6f9709b089966ed7120936845db8d5c0fc9f39d468a
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
