@@ -46,7 +46,7 @@ def _pos(key: str, unit: str, doc: str, high: float | None = None, **kw) -> Fiel
 
 
 FAMILIES = ("amplifier", "teleoperation", "leg", "metering")
-BUILT_FAMILIES = ("amplifier", "teleoperation")  # families whose controller and plant derive/ emits today
+BUILT_FAMILIES = ("amplifier", "teleoperation", "metering")  # families whose controller and plant derive/ emits today
 STANDARD_GRAVITY = 9.80665
 
 # section -> fields of the plain tables
@@ -500,6 +500,8 @@ def _check_family(d: dict[str, Any], where: str) -> None:
               + f" (the {family} family is not built yet; its components validate, but derive/ cannot emit it)")
     if family == "teleoperation":
         _check_teleoperation(d, where)
+    if family == "metering":
+        _check_metering(d, where)
     if family == "amplifier":
         acts = d["actuators"]
         if len(acts) != 1:
@@ -565,6 +567,25 @@ def _check_teleoperation(d: dict[str, Any], where: str) -> None:
         if c["actuator"] not in slaves:
             _fail(where, f"couplings.{c_name}.actuator", c["actuator"], "allowed: one of the slaves "
                   + ", ".join(map(repr, slaves)))
+
+
+def _check_metering(d: dict[str, Any], where: str) -> None:
+    """The metering family (THEORY §9): the amplifier's one linear actuator, any valve arrangement and
+    supply (derive/metering.py, derive/reservoir_plant.py)."""
+    acts = d["actuators"]
+    if len(acts) != 1:
+        _fail(where, "actuators", sorted(acts), "the metering family drives exactly one actuator")
+    (a_name, a), = acts.items()
+    if a["mount"]["kind"] != "linear":
+        _fail(where, f"actuators.{a_name}.mount.kind", a["mount"]["kind"], "allowed: 'linear' with the metering family")
+    if d["master"]["kind"] != "none":
+        _fail(where, "master.kind", d["master"]["kind"], "allowed: 'none' with the metering family")
+    if "mechanism" in d:
+        _fail(where, "mechanism.kind", d["mechanism"]["kind"], "not used by the metering family")
+    s = d["supply"]
+    if s["kind"] == "reservoir" and s["charge_pressure"] < d["ambient"]["Po"]:
+        _fail(where, "supply.charge_pressure", s["charge_pressure"],
+              f"allowed range [{d['ambient']['Po']:g}, 1e+08] Pa: at least ambient.Po")
 
 
 def load_model(path: str | Path, note=sys.stderr) -> Model:

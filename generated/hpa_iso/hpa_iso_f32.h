@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     129b7034976557a17450af6305ddf6310e0e8e20b6a3aecd55768df088369040
- * generator hash: 3a8edaae6e177ae4da227f1bd74899f068fa6a3cc12b0bf57091e0c9d4e2d08d
+ * generator hash: 3d610aa7dcc29e94ee6742e2bfce8f82445007d3a8f39cb77dfe2c11a63fd2fa
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_plate4.toml; edit that file or derive/ and run `make generate`.
  * model hash:     aa955e07a77d18fd0b19dcb4f8cd9b7af95e59e3c255f3590e88443d3f8b4dd0
- * generator hash: 3a8edaae6e177ae4da227f1bd74899f068fa6a3cc12b0bf57091e0c9d4e2d08d
+ * generator hash: 3d610aa7dcc29e94ee6742e2bfce8f82445007d3a8f39cb77dfe2c11a63fd2fa
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
