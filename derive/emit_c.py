@@ -489,7 +489,7 @@ def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: 
     same except that a zero result keeps its sign (``-0 + 0`` is ``+0``): the emitted functions are
     the same numbers as :func:`emit_function` gives, for every input
     (tests/test_firmware.py::test_fused_emission_gives_the_same_numbers). A side of a select with
-    enough work of its own (:func:`lazy_regions`: a Newton iteration only a fall-back needs, a
+    enough work of its own (:func:`lazy_regions`: a root iteration only a fall-back needs, a
     libm call only one branch uses) is computed inside an ``if``, only when it is taken, instead of
     on every call as CasADi's expansion would. Independent calls (the two roots of the controller
     step) are interleaved (:func:`interleaved_calls`).

@@ -205,7 +205,7 @@ class _Staged:
 
     Sympy flattens products and powers of a substituted expression (``(c/d)^2 -> c^2 d^-2``), so
     the translated graph would lose the sharing of ``delta`` and ``z``. Here they stay symbols:
-    the CasADi build translates each definition once (the adiabatic offsets by Newton), while
+    the CasADi build translates each definition once (the adiabatic offsets by Halley steps), while
     :meth:`full` substitutes them back for the sympy reference the tests compare the C against.
     """
 
@@ -320,7 +320,7 @@ def functions(model) -> list:
     specs = []
 
     def two_chamber(name, doc, source, inputs, outputs, build):
-        """A spec whose outputs need offsets: closed form (isothermal) or Newton (adiabatic)."""
+        """A spec whose outputs need offsets: closed form (isothermal) or Halley steps (adiabatic)."""
         staged = _Staged(x, P1, P2, cyl, process, gas)
         return StagedSpec.make(staged, name=name, doc=doc, source=source, inputs=inputs, outputs=outputs,
                                symbols={p.name: s[p.name] for p in inputs}, exprs=build(staged))
@@ -366,7 +366,7 @@ def functions(model) -> list:
 
     state_ports = [Port("x", "m", "piston position in [0, stroke]"), Port("P1", "Pa", "chamber 1 pressure"),
                    Port("P2", "Pa", "chamber 2 pressure")]
-    root_text = "closed-form root" if process == "isothermal" else "bracketed Newton root"
+    root_text = "closed-form root" if process == "isothermal" else "bracketed Halley root"
     n = polytropic_index(process, gas)
 
     def stored(staged, G):

@@ -150,9 +150,9 @@ STATUS_BITS = {"corrupted_state": CORRUPTED_STATE, "parameter_clamped": PARAMETE
                "bad_measurement": BAD_MEASUREMENT, "saturated": SATURATED, "bound_limited": BOUND_LIMITED,
                "decoupled": DECOUPLED, "infeasible": INFEASIBLE, "tank_full": TANK_FULL}
 
-# Halley steps of the adiabatic root inside the controller: 3 reach 2e-16 m over the controller's
-# envelope (0.8-6.5 bar, |Fad| <= 600 N, 5 % beyond either end of the stroke), 2 do not reach
-# ADIABATIC_TOLERANCE; the general solver's default is sized for near-vacuum chambers.
+# Halley steps of the adiabatic root inside the controller: 3 reach 5e-16 m over the controller's
+# envelope (0.8-6.5 bar, |Fad| <= 600 N, 5 % beyond either end of the stroke), 2 leave 1.3e-6 m;
+# the general solver's default is sized for near-vacuum chambers.
 # tests/test_equilibrium.py::test_the_controller_iteration_count_is_needed_and_enough,
 # tests/test_hpa.py::test_controller_root_*.
 ROOT_ITERATIONS = 3

@@ -31,7 +31,7 @@ value (``step_i``, the float32 spacing at input ``i``), summed over the inputs. 
 float32 spacing at 1 it is ``m_kj ~ sum_i |x_i df_j/dx_i|``: the magnitude of the terms the output is
 made of. Where the output is well conditioned ``m`` is ``|ref|`` times its condition number
 (of order 1) and ``err`` is about the plain relative error. Where it passes through zero or is a small difference of large terms (a force at balanced
-pressures, a valve command near zero, a Newton offset near its reference) no float32 evaluation
+pressures, a valve command near zero, a root's offset near its reference) no float32 evaluation
 can be relatively accurate, and the error is relative to ``m`` instead (componentwise relative
 error against the condition magnitude). Each function's report also gives
 ``resolution_steps = max |y - ref| / res``: the float32 error in units of the input resolution.

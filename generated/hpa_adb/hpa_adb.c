@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: 84936b0e1ebb79f55b51d18187bd67898c86a110616bde785ae72eab15a83880
+ * generator hash: 9605dfeff30effbd0ce83750352120f7de66a6bf23acb0725d2a4ff7a9cbb539
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -734,7 +734,7 @@ int hpa_adb_chamber_flow_exergy(const double *in, double *out)
   return 0;
 }
 
-/* hpa_adb_actuator_energy: stored work of both chambers against their equilibrium (bracketed Newton root). [S 3.85, 3.90-3.93]; root and W [R] tests/test_equilibrium.py, tests/test_energy_two_chamber.py
+/* hpa_adb_actuator_energy: stored work of both chambers against their equilibrium (bracketed Halley root). [S 3.85, 3.90-3.93]; root and W [R] tests/test_equilibrium.py, tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa)
  *   out: W (J), xbar (m), Pbar1 (Pa), Pbar2 (Pa)
  *   operations: 481 (add 125, mul 173, div 45, sqrt 1, transcendental 30, compare 67, select 40) */
@@ -970,7 +970,7 @@ int hpa_adb_actuator_energy(const double *in, double *out)
   return 0;
 }
 
-/* hpa_adb_force_error_energy: force-error energy W_e and virtual position x_d (bracketed Newton root). [R] THEORY 5; tests/test_energy_two_chamber.py
+/* hpa_adb_force_error_energy: force-error energy W_e and virtual position x_d (bracketed Halley root). [R] THEORY 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N)
  *   out: We (J), xd (m), P1d (Pa), P2d (Pa)
  *   operations: 484 (add 126, mul 175, div 45, sqrt 1, transcendental 30, compare 67, select 40) */

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: 84936b0e1ebb79f55b51d18187bd67898c86a110616bde785ae72eab15a83880
+ * generator hash: 9605dfeff30effbd0ce83750352120f7de66a6bf23acb0725d2a4ff7a9cbb539
  * Arithmetic operations per function:
  *   plant_step                    41460
  *   plant_init                       73
