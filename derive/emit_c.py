@@ -1,7 +1,8 @@
 """C99 emission of CasADi SX functions, in double and true float32 flavours.
 
-Each function becomes straight-line C over scalar locals, taking its inputs and outputs as flat
-arrays::
+Each function becomes C over scalar locals without loops (straight-line but for the ``if`` blocks
+of :func:`lazy_regions` and the calls of a static function for each CasADi function that is never
+inlined), taking its inputs and outputs as flat arrays::
 
     int <model>_<name>(const real *in, real *out);   /* returns 0 */
 

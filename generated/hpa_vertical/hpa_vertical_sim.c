@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: 9605dfeff30effbd0ce83750352120f7de66a6bf23acb0725d2a4ff7a9cbb539
+ * generator hash: 49724acf5b973450fa17b756e8ef4b8dd077ce942a779f393c5d618a8603de92
  * Arithmetic operations per function:
  *   plant_step                    41543
  *   plant_init                       77
