@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     abfb67ebcc74dfe04f90366c45b3ec53f100de06fc7c30244c1dd63987b78588
- * generator hash: 3d610aa7dcc29e94ee6742e2bfce8f82445007d3a8f39cb77dfe2c11a63fd2fa
+ * generator hash: 881a2fcd580bf7f2100473fbbdd06fb444c8e3f5cebe3d302e00e6999cebe1c3
  * Arithmetic operations per function:
  *   plant_step                    46165
  *   plant_init                       77

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     ccc66fc322b149d46192091005d2074ab3e1db5cdb10ca5d785e4dd716d46381
- * generator hash: 3d610aa7dcc29e94ee6742e2bfce8f82445007d3a8f39cb77dfe2c11a63fd2fa
+ * generator hash: 881a2fcd580bf7f2100473fbbdd06fb444c8e3f5cebe3d302e00e6999cebe1c3
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: 3d610aa7dcc29e94ee6742e2bfce8f82445007d3a8f39cb77dfe2c11a63fd2fa
+ * generator hash: 881a2fcd580bf7f2100473fbbdd06fb444c8e3f5cebe3d302e00e6999cebe1c3
  * Arithmetic operations per function:
  *   plant_step                    41543
  *   plant_init                       77

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: 3d610aa7dcc29e94ee6742e2bfce8f82445007d3a8f39cb77dfe2c11a63fd2fa
+ * generator hash: 881a2fcd580bf7f2100473fbbdd06fb444c8e3f5cebe3d302e00e6999cebe1c3
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -160,7 +160,7 @@ int tele_adb_f32_chamber_exergy(const float *in, float *out);
 #define TELE_ADB_F32_CHAMBER_FLOW_EXERGY_OUT_PSI 0
 int tele_adb_f32_chamber_flow_exergy(const float *in, float *out);
 
-/* tele_adb_f32_actuator_energy: stored work of both chambers against their equilibrium (bracketed Newton root). [S 3.85, 3.90-3.93]; root and W [R] tests/test_equilibrium.py, tests/test_energy_two_chamber.py
+/* tele_adb_f32_actuator_energy: stored work of both chambers against their equilibrium (bracketed Halley root). [S 3.85, 3.90-3.93]; root and W [R] tests/test_equilibrium.py, tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa)
  *   out: W (J), xbar (m), Pbar1 (Pa), Pbar2 (Pa)
  *   operations: 481 (add 125, mul 173, div 45, sqrt 1, transcendental 30, compare 67, select 40) */
@@ -176,7 +176,7 @@ int tele_adb_f32_chamber_flow_exergy(const float *in, float *out);
 #define TELE_ADB_F32_ACTUATOR_ENERGY_OUT_PBAR2 3
 int tele_adb_f32_actuator_energy(const float *in, float *out);
 
-/* tele_adb_f32_force_error_energy: force-error energy W_e and virtual position x_d (bracketed Newton root). [R] THEORY 5; tests/test_energy_two_chamber.py
+/* tele_adb_f32_force_error_energy: force-error energy W_e and virtual position x_d (bracketed Halley root). [R] THEORY 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N)
  *   out: We (J), xd (m), P1d (Pa), P2d (Pa)
  *   operations: 484 (add 126, mul 175, div 45, sqrt 1, transcendental 30, compare 67, select 40) */

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_electric.toml; edit that file or derive/ and run `make generate`.
  * model hash:     b7a6ba64b9b149198ade6b8ef25a6d9e6e93866b3e0d457a4c0d49a2e7f79b9a
- * generator hash: 3d610aa7dcc29e94ee6742e2bfce8f82445007d3a8f39cb77dfe2c11a63fd2fa
+ * generator hash: 881a2fcd580bf7f2100473fbbdd06fb444c8e3f5cebe3d302e00e6999cebe1c3
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
