@@ -290,19 +290,15 @@ def _closest_feasible(target, rhs, power, kinks, u_max):
     """Command in ``[-u_max, u_max]`` closest to ``target`` with ``power(cmd) <= rhs``, where ``power``
     is convex on each piece between ``kinks`` (where the mean and the end-of-step openings change sign).
 
-    On each piece between the sorted breakpoints (the kinks and the clamped target) the chord of
-    ``power`` lies on or above it (convexity), so the chord's feasible set, found exactly, is a
-    feasible subset; with the target a breakpoint, a feasible target is always found itself.
+    On each piece between the kinks the chord of ``power`` lies on or above it (convexity), so the
+    chord's feasible set, found exactly, is a feasible subset (conservative inside a piece; the
+    target as a fourth breakpoint made the adiabatic firmware 492 B too large for 16 KB).
     Returns ``(cmd, feasible)``."""
     def clamp(v):
         return ca.fmin(ca.fmax(v, -u_max), u_max)
 
-    a, b, t = clamp(kinks[0]), clamp(kinks[1]), clamp(target)
-    lo_ab, hi_ab = ca.fmin(a, b), ca.fmax(a, b)
-    s1 = ca.fmin(lo_ab, t)
-    s3 = ca.fmax(hi_ab, t)
-    s2 = ca.fmax(lo_ab, ca.fmin(hi_ab, t))  # the middle of the three
-    points = [-u_max, s1, s2, s3, u_max]
+    a, b = clamp(kinks[0]), clamp(kinks[1])
+    points = [-u_max, ca.fmin(a, b), ca.fmax(a, b), u_max]
     values = [power(p) for p in points]
     best, best_dist = ca.SX(0.0), ca.SX(BIG)
     for lo, hi, p_lo, p_hi in zip(points[:-1], points[1:], values[:-1], values[1:]):

@@ -511,8 +511,10 @@ def describe(model) -> dict:
         _key("friction_velocity", "m/s", "Coulomb smoothing velocity v_s", 0.0, 1.0, low_open=True,
              target="v_coulomb"),
         _key("heat_transfer", "W/(m^2 K)", "wall heat-transfer coefficient", 0.0, 1e4, target="h_wall"),
-        _key("stop_stiffness", "N/m", "end-stop stiffness", 0.0, 1e9, low_open=True, target="k_stop"),
-        _key("stop_damping", "N s/m", "end-stop damping", 0.0, 1e6, target="b_stop"),
+        _key("stop_stiffness", "N/m", "end-stop stiffness: at least 1e5 N/m (a stop that holds the load within "
+             "millimetres; 1e3 N/m let a 10 kg load run far past the stroke)", 1e5, 1e9, target="k_stop"),
+        _key("stop_damping", "N s/m", "end-stop damping, at most 1e4 N s/m (RK4 at 50 us integrates it on a "
+             "0.5 kg load; 1e6 diverged)", 0.0, 1e4, target="b_stop"),
         dict(_key("valve_lag", "s", "true valve time constant (0: none); at most 6 ms and 5/3 of the controller's "
                   "valve model controller.tau_v (a 6.7 ms valve gave g < 0 with a 3 ms and with a 6.7 ms model)",
                   0.0, 0.006, target="tau_valve"), at_most={"controller": "tau_v", "factor": 5.0 / 3.0}),

@@ -454,6 +454,16 @@ def _cross_checks(d: dict, where: str, manifest: dict) -> None:
                   f"allowed range [{max(lo, start):g}, {hi:g}] m: inside the port's range [{lo:g}, {hi:g}] m and "
                   f"ahead of the start at {start:g} m (a run may not start inside the wall)")
     port = manifest["system"]["ports"][d["human"]["port"]]
+    load = manifest["system"].get("components", {}).get("loads", {}).get(port.get("component"))
+    v0 = d.get("initial", {}).get("velocity")
+    if bounds and load and v0:  # the load's kinetic energy at the start within the tank's reserve
+        reserve = c.get(bounds["low"], defaults.get(bounds["low"], math.inf))
+        mass = load["mass"] + d.get("plant", {}).get("mass_mismatch", 0.0)
+        if 0.5 * mass * v0 ** 2 > reserve * (1 + 1e-12):
+            limit = math.sqrt(2.0 * reserve / mass)
+            _fail(where, "initial.velocity", v0, f"allowed range [{-limit:.4g}, {limit:.4g}] m/s here: the load's "
+                  f"kinetic energy at the start, 1/2 ({mass:g} kg) v^2 = {0.5 * mass * v0 ** 2:.4g} J, may not exceed "
+                  f"the tank's reserve controller.{bounds['low']} = {reserve:.4g} J")
     push = port.get("push_limit")
     if push is not None:  # the person may not push harder than the actuator can
         lo, hi = port["range"]

@@ -22,6 +22,16 @@ STIFF_FAST = ["human.stiffness=1900",
               "plant.supply_pressure_offset=4e4"]
 
 
+def _assert_rejected(overrides, words):
+    """hpa_iso_free with ``overrides`` is rejected in one line naming the file and every word."""
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("hpa_iso_free", overrides=overrides)
+    message = str(err.value)
+    assert "hpa_iso_free.toml" in message and "\n" not in message
+    for w in words:
+        assert w in message, (w, message)
+
+
 def _g(name, overrides, flavour="double"):
     m = simulate(load_scenario(name, overrides=overrides), progress=False, flavour=flavour).metrics
     assert m["nan_count"] == 0
@@ -51,12 +61,7 @@ def test_the_stiff_fast_person_with_a_slow_valve_stays_passive(flavour):
     (["controller.E_min=1.5"], ["controller.E_f0 = 1.0", "[1.5, 2.0] J"]),
 ])
 def test_settings_the_controller_cannot_make_safe_are_rejected(overrides, words):
-    with pytest.raises(ScenarioError) as err:
-        load_scenario("hpa_iso_free", overrides=overrides)
-    message = str(err.value)
-    assert "hpa_iso_free.toml" in message and "\n" not in message
-    for w in words:
-        assert w in message, (w, message)
+    _assert_rejected(overrides, words)
 
 
 def _default(model, gain):
@@ -65,11 +70,19 @@ def _default(model, gain):
     return controller_defaults(read_manifest(model))[gain]
 
 
+def _velocity_edge(model):
+    """The largest accepted start speed: 1 m/s, or where the load's kinetic energy reaches the reserve."""
+    system = read_manifest(model)["system"]
+    mass = system["components"]["loads"][system["ports"][system["human_port"]]["component"]]["mass"]
+    return min(1.0, (2.0 * _default(model, "E_min") / mass) ** 0.5 * (1 - 1e-9))
+
+
 @pytest.mark.parametrize("model", ["hpa_iso", "hpa_adb", "hpa_vertical"])
 def test_the_edges_of_the_accepted_ranges_stay_passive(model):
     port = read_manifest(model)["system"]["human_port"]
     limit = read_manifest(model)["system"]["ports"][port]["environment"]["release_force_limit"]
-    for overrides in (["initial.velocity=1.0"], ["initial.velocity=-1.0"],
+    v_edge = _velocity_edge(model)
+    for overrides in ([f"initial.velocity={v_edge}"], [f"initial.velocity={-v_edge}"],
                       ["run.control_rate=500", "run.plant_substeps=40"],
                       [f"environment.{port}.release={{ force = {limit}, time = 2.0 }}"],
                       [f"environment.{port}.release={{ force = {-limit}, time = 2.0 }}"],
@@ -87,14 +100,12 @@ def test_the_edges_of_the_accepted_ranges_stay_passive(model):
     (["human.stiffness=1e4"], ["human.stiffness = 10000.0", "[0, 2000] N/m"]),
     (["controller.KP=1e7"], ["controller.KP = 10000000.0", "[0, 30000] N/m"]),
     (["controller.flow_margin=1.0"], ["controller.flow_margin = 1.0", "[0, 0.3]"]),
-    (["initial.velocity=-1.0", "human.damping=1000.0"], ["human.damping = 1000.0", "at the start"]),
+    (["initial.velocity=-0.5", "human.damping=1000.0"], ["human.damping = 1000.0", "at the start"]),
+    (["initial.velocity=-1.0"], ["initial.velocity = -1.0", "kinetic energy at the start", "controller.E_min"]),
+    (["plant.stop_stiffness=1000.0"], ["plant.stop_stiffness = 1000.0", "[100000, 1e+09] N/m"]),
+    (["plant.stop_damping=1e6"], ["plant.stop_damping = 1000000.0", "[0, 10000] N s/m"]),
     (['environment.load.wall={ position = -1.0, stiffness = 1e6, damping = 0.0 }'],
      ["environment.load.wall.position = -1.0", "ahead of the start", "may not start inside the wall"]),
 ])
 def test_the_hostile_campaigns_worst_edges_are_rejected(overrides, words):
-    with pytest.raises(ScenarioError) as err:
-        load_scenario("hpa_iso_free", overrides=overrides)
-    message = str(err.value)
-    assert "hpa_iso_free.toml" in message and "\n" not in message
-    for w in words:
-        assert w in message, (w, message)
+    _assert_rejected(overrides, words)

@@ -522,7 +522,7 @@ KNOWN_FAILURE = {
 }
 
 
-@pytest.mark.parametrize("overrides", [[], ["plant.valve_area_error=0.2", "controller.flow_margin=0.68"]])
+@pytest.mark.parametrize("overrides", [[], ["plant.valve_area_error=0.25"], ["controller.flow_margin=0.0"]])
 def test_a_larger_true_valve_on_a_resisting_start_keeps_the_certificate(overrides):
     """The case that broke the bound before its flow margin and curvature term (g = -0.10 J): the
     closing valve's lag tail fills chamber 1 while its effort grows, so the energy the tail commits

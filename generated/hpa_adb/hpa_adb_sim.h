@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: 881a2fcd580bf7f2100473fbbdd06fb444c8e3f5cebe3d302e00e6999cebe1c3
+ * generator hash: 8e49de7f596c2bebf4ada81cfa19265d3bdbb366eda46bb830b693f1c181b537
  * Arithmetic operations per function:
  *   plant_step                    41460
  *   plant_init                       73

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     4fc43b991c9f86a269da7292f90abe5ea5f61129127654cf7b69a50a96780c25
- * generator hash: 881a2fcd580bf7f2100473fbbdd06fb444c8e3f5cebe3d302e00e6999cebe1c3
+ * generator hash: 8e49de7f596c2bebf4ada81cfa19265d3bdbb366eda46bb830b693f1c181b537
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                 435
- *   controller_step                2216
+ *   controller_step                2084
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ADB_F32_H
@@ -292,10 +292,10 @@ int hpa_rs_adb_f32_controller_init(const float *in, float *out);
 /* hpa_rs_adb_f32_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2216 (add 561, mul 538, div 135, sqrt 8, transcendental 61, compare 546, select 367) */
+ *   operations: 2084 (add 529, mul 521, div 131, sqrt 8, transcendental 61, compare 500, select 334) */
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_RS_ADB_F32_CONTROLLER_STEP_N_WORK 150  /* scalar temporaries on the stack */
+#define HPA_RS_ADB_F32_CONTROLLER_STEP_N_WORK 167  /* scalar temporaries on the stack */
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

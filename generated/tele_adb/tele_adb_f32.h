@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: 881a2fcd580bf7f2100473fbbdd06fb444c8e3f5cebe3d302e00e6999cebe1c3
+ * generator hash: 8e49de7f596c2bebf4ada81cfa19265d3bdbb366eda46bb830b693f1c181b537
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                 723
- *   controller_step                3580
+ *   controller_step                3378
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ADB_F32_H
@@ -307,10 +307,10 @@ int tele_adb_f32_controller_init(const float *in, float *out);
 /* tele_adb_f32_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 3580 (add 923, mul 816, div 217, sqrt 16, transcendental 103, compare 912, select 593) */
+ *   operations: 3378 (add 875, mul 806, div 211, sqrt 16, transcendental 103, compare 824, select 543) */
 #define TELE_ADB_F32_CONTROLLER_STEP_N_IN 48
 #define TELE_ADB_F32_CONTROLLER_STEP_N_OUT 53
-#define TELE_ADB_F32_CONTROLLER_STEP_N_WORK 225  /* scalar temporaries on the stack */
+#define TELE_ADB_F32_CONTROLLER_STEP_N_WORK 223  /* scalar temporaries on the stack */
 #define TELE_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define TELE_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define TELE_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_electric.toml; edit that file or derive/ and run `make generate`.
  * model hash:     b7a6ba64b9b149198ade6b8ef25a6d9e6e93866b3e0d457a4c0d49a2e7f79b9a
- * generator hash: 881a2fcd580bf7f2100473fbbdd06fb444c8e3f5cebe3d302e00e6999cebe1c3
+ * generator hash: 8e49de7f596c2bebf4ada81cfa19265d3bdbb366eda46bb830b693f1c181b537
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 152
- *   controller_step                1659
+ *   controller_step                1558
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ELECTRIC_H
@@ -303,10 +303,10 @@ int tele_electric_controller_init(const double *in, double *out);
 /* tele_electric_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[16] (mixed), meas[7] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[16] (mixed), diag[27] (mixed), command[2] (mixed)
- *   operations: 1659 (add 435, mul 255, div 74, sqrt 6, transcendental 17, compare 541, select 331) */
+ *   operations: 1558 (add 411, mul 250, div 71, sqrt 6, transcendental 17, compare 497, select 306) */
 #define TELE_ELECTRIC_CONTROLLER_STEP_N_IN 44
 #define TELE_ELECTRIC_CONTROLLER_STEP_N_OUT 47
-#define TELE_ELECTRIC_CONTROLLER_STEP_N_WORK 165  /* scalar temporaries on the stack */
+#define TELE_ELECTRIC_CONTROLLER_STEP_N_WORK 170  /* scalar temporaries on the stack */
 #define TELE_ELECTRIC_CONTROLLER_STEP_IN_STATE 0
 #define TELE_ELECTRIC_CONTROLLER_STEP_IN_STATE_XV 0
 #define TELE_ELECTRIC_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     a3dd1251d02f9c3ae24678313ac5728bdcfc0f6ada16fc8aef965e4fa5022515
- * generator hash: 881a2fcd580bf7f2100473fbbdd06fb444c8e3f5cebe3d302e00e6999cebe1c3
+ * generator hash: 8e49de7f596c2bebf4ada81cfa19265d3bdbb366eda46bb830b693f1c181b537
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 277
- *   controller_step                2642
+ *   controller_step                2440
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ISO_H
@@ -307,10 +307,10 @@ int tele_iso_controller_init(const double *in, double *out);
 /* tele_iso_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 2642 (add 729, mul 440, div 129, sqrt 12, transcendental 31, compare 780, select 521) */
+ *   operations: 2440 (add 681, mul 430, div 123, sqrt 12, transcendental 31, compare 692, select 471) */
 #define TELE_ISO_CONTROLLER_STEP_N_IN 48
 #define TELE_ISO_CONTROLLER_STEP_N_OUT 53
-#define TELE_ISO_CONTROLLER_STEP_N_WORK 196  /* scalar temporaries on the stack */
+#define TELE_ISO_CONTROLLER_STEP_N_WORK 191  /* scalar temporaries on the stack */
 #define TELE_ISO_CONTROLLER_STEP_IN_STATE 0
 #define TELE_ISO_CONTROLLER_STEP_IN_STATE_XV 0
 #define TELE_ISO_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_plate4.toml; edit that file or derive/ and run `make generate`.
  * model hash:     aa955e07a77d18fd0b19dcb4f8cd9b7af95e59e3c255f3590e88443d3f8b4dd0
- * generator hash: 881a2fcd580bf7f2100473fbbdd06fb444c8e3f5cebe3d302e00e6999cebe1c3
+ * generator hash: 8e49de7f596c2bebf4ada81cfa19265d3bdbb366eda46bb830b693f1c181b537
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 685
- *   controller_step                6257
+ *   controller_step                5752
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_PLATE4_H
@@ -355,10 +355,10 @@ int tele_plate4_controller_init(const double *in, double *out);
 /* tele_plate4_controller_step: one fixed-step update of the passive teleoperator, 4 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[39] (mixed), meas[21] (mixed), params[36] (mixed)
  *   out: u[5] (mixed), next_state[39] (mixed), diag[64] (mixed), command[5] (mixed)
- *   operations: 6257 (add 1752, mul 1049, div 306, sqrt 30, transcendental 73, compare 1806, select 1241) */
+ *   operations: 5752 (add 1632, mul 1024, div 291, sqrt 30, transcendental 73, compare 1586, select 1116) */
 #define TELE_PLATE4_CONTROLLER_STEP_N_IN 96
 #define TELE_PLATE4_CONTROLLER_STEP_N_OUT 113
-#define TELE_PLATE4_CONTROLLER_STEP_N_WORK 297  /* scalar temporaries on the stack */
+#define TELE_PLATE4_CONTROLLER_STEP_N_WORK 291  /* scalar temporaries on the stack */
 #define TELE_PLATE4_CONTROLLER_STEP_IN_STATE 0
 #define TELE_PLATE4_CONTROLLER_STEP_IN_STATE_XV 0
 #define TELE_PLATE4_CONTROLLER_STEP_IN_STATE_XV_DOT 1

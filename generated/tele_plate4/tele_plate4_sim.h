@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_plate4.toml; edit that file or derive/ and run `make generate`.
  * model hash:     aa955e07a77d18fd0b19dcb4f8cd9b7af95e59e3c255f3590e88443d3f8b4dd0
- * generator hash: 881a2fcd580bf7f2100473fbbdd06fb444c8e3f5cebe3d302e00e6999cebe1c3
+ * generator hash: 8e49de7f596c2bebf4ada81cfa19265d3bdbb366eda46bb830b693f1c181b537
  * Arithmetic operations per function:
  *   plant_step                   204454
  *   plant_init                      157
