@@ -502,9 +502,10 @@ def describe(model) -> dict:
     port = model["load"]["name"]
     stroke = rig.stroke
     plant_keys = [
-        _key("friction_viscous", "N s/m", "viscous friction b; at 1 m/s at most a quarter of what the actuator "
-             "pushes on its weaker side (1e4 N s/m broke the certificate in the hostile campaign)", 0.0,
-             0.25 * (rig.Ps - rig.Po) * min(rig.A1, rig.A2), target="b_visc"),
+        _key("friction_viscous", "N s/m", "viscous friction b; at 1 m/s at most half of what the actuator "
+             "pushes on its weaker side (1e4 N s/m broke the certificate in the hostile campaign; the operation-time "
+             "experiment's reversing task is a 150 N s/m load)", 0.0,
+             0.5 * (rig.Ps - rig.Po) * min(rig.A1, rig.A2), target="b_visc"),
         _key("friction_coulomb", "N", "Coulomb friction Fc (smoothed: Fc tanh(x'/v_s)); at most a quarter of "
              "what the actuator pushes on its weaker side (a load it can still move)", 0.0,
              0.25 * (rig.Ps - rig.Po) * min(rig.A1, rig.A2), target="F_coulomb"),
