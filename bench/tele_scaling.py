@@ -11,8 +11,9 @@ never into models/ or generated/. Per ``N``:
   host double build, libm included), on the inputs ``controller_step`` saw in an 8 s free-motion
   run on the truth plant (person 300 N/m, 25 mm 0.5 Hz sine, sensor noise, 3 ms valve lag);
 - ``m4f_instructions``, ``m4f_text_bytes``: the float32 build on QEMU's Cortex-M4F
-  (runtime/firmware.py, the same closed-loop inputs), mean instructions per call and the text
-  of ``controller_step``.
+  (runtime/firmware.py, the same closed-loop inputs), mean instructions per call and the text the
+  firmware links for ``controller_step``: the function, the static helpers it calls (one per
+  actuator design, derive/teleoperator.py) and libm; ``m4f_step_text_bytes`` is the function alone.
 
 Linearity: each figure is fitted by a line through ``N = 1..4`` (least squares) and the
 prediction at ``N = 8`` compared with the measurement (issue 10: within 10 %).
@@ -164,8 +165,9 @@ def measure(max_n: int = 8, firmware: bool = True, callgrind: bool = True, log=s
                     rep = firmware_report(name, ["controller_step"], folder=tmp / "fw" / name, generated_dir=gen,
                                           scenarios=[sc])
                     f = rep["functions"]["controller_step"]
-                    row.update(m4f_instructions=f["instructions_per_call"], m4f_text_bytes=f["text_bytes"],
-                               m4f_max_rel_error=f["max_rel_error"])
+                    row.update(m4f_instructions=f["instructions_per_call"],
+                               m4f_text_bytes=rep["budgets"]["firmware_text_bytes"]["value"],
+                               m4f_step_text_bytes=f["text_bytes"], m4f_max_rel_error=f["max_rel_error"])
             print(f"tele_scaling: N = {n}: " + ", ".join(f"{k} {row[k]}" for k in FIGURES if k in row),
                   file=log, flush=True)
             rows.append(row)

@@ -535,7 +535,9 @@ def describe(model) -> dict:
         _key("valve_nonlinearity", "1", "curvature c of the true opening-to-area map z (1 + c (z/u_max - 1)): "
              "> 0 progressive, < 0 degressive, full area at full opening", -0.9, 0.9, target="curv_valve"),
         _key("valve_overlap", "1", "spool lap as a fraction of u_max: > 0 overlap, no flow while |u| <= "
-             "overlap u_max (a dead band); < 0 underlap, every edge open at u = 0", -0.2, 0.5, target="lap_valve"),
+             "overlap u_max (a dead band); < 0 underlap, every edge open at u = 0, down to -0.05 (an "
+             "underlap is a leak the closed valve cannot stop: -0.2 drove the load from the supply and "
+             "drained the tank, g = -0.04 J)", -0.05, 0.5, target="lap_valve"),
         _key("valve_critical_ratio", "1", "ISO 6358 critical pressure ratio b: the true valve follows ISO "
              "6358-1's law (default: the controller's isentropic law, or the model's datasheet valve)", 0.0, 0.9,
              target="b_valve"),
@@ -580,6 +582,10 @@ def describe(model) -> dict:
         "human_port": port,
         "plant_keys": plant_keys,
         "initial_keys": initial,
+        # plant_init balances the forces with chamber 1; a start it cannot balance within ambient to
+        # supply (P1 floored at 1 kPa: a person pushing 225 N at the start gave g = -7.7 J on hpa_iso,
+        # the chamber's measurement flickering at its 1 kPa validity limit) is rejected
+        "initial_pressures": {"outputs": ["P1_true", "P2_true"], "range": [rig.Po, rig.Ps]},
         "storage": "E_mech",  # plant output: the load's mechanical storage
         "supply": ["W_h", "W_env", "W_stop"],  # plant accumulators: work done on the plant by its ports
         "dissipated": ["D_fric"],

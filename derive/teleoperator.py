@@ -115,6 +115,7 @@ class Side:
     design: hpa.Design | None = None
     force_limit: float = 0.0
     tank_scale: float = 1.0
+    key: tuple = ()  # equal keys: the same design (:func:`_design_key`)
 
 
 def sides(model) -> list[Side]:
@@ -129,7 +130,7 @@ def sides(model) -> list[Side]:
         rig = model.rig(name)
         role = "master" if master["kind"] == "pneumatic" and master["actuator"] == name else "slave"
         side = Side(name, role, "pneumatic", rig["load"]["name"], float(rig["load"]["mass"]) + shares.get(name, 0.0),
-                    hpa.Design(rig), tank_scale=hpa.tank_scale(rig))
+                    hpa.Design(rig), tank_scale=hpa.tank_scale(rig), key=_design_key(rig))
         if role == "master":
             out.insert(0, side)
         else:
@@ -262,6 +263,79 @@ def _state_ok(ss, shared, port_states, prm):
     return _all(oks)
 
 
+# -- the per-actuator pieces, emitted once ------------------------------------------------------
+# Each pneumatic actuator's equilibrium root and storage, and its stage 2 with its bound, are CasADi
+# functions that are never inlined: the emitted C has one static function of each, called once per
+# actuator (derive/emit_c.py), instead of a copy per actuator (8.4 KB of Cortex-M4F text each;
+# issue 10's 32 KB for one master and four slaves). Actuators with the same design share them; the
+# first design of a model gets them, any other is inlined (a C call names its callee by its sizes).
+_SIDE_FUNCTIONS: dict[tuple, dict[str, ca.Function]] = {}
+
+
+def _design_key(rig) -> tuple:
+    """What :class:`hpa.Design` reads besides the load: two actuators with equal keys share code."""
+    return (rig.design_process,) + tuple(
+        (k, tuple(sorted(rig[k].items()))) for k in ("gas", "ambient", "supply", "cylinder", "valve"))
+
+
+def _stage2(d: hpa.Design, x, P1, P2, Fad, Fad_dot, xv_dot, lam, Phi1, Phi2):
+    """§6.2's divided stage 2 with the shared ``xv'``: ``(delta, W_e, u_des, saturated, g1+, g1-)``
+    (derive/hpa.py's, term for term)."""
+    T1, T2 = d.temperature(P1), d.temperature(P2)
+    y1, y2 = d.L1o + x, d.L2o - x
+    a, b = P1 * d.A1, P2 * d.A2
+    delta = d.offset(x, P1, P2, d.Po * d.Ap + Fad)
+    z1, z2 = delta / y1, -delta / y2
+    k_d = a * d.K(z1) / y1 + b * d.K(z2) / y2
+    w_d = a * d.g(z1) - b * d.g(z2)
+    H1, H2 = d.H(z1), d.H(z2)
+    fp1, fp2 = d.path_fluxes(P1, P2, T1, T2, True)
+    fm1, fm2 = d.path_fluxes(P1, P2, T1, T2, False)
+    gam_plus = fp1 * d.R * T1 * H1 / y1 + fp2 * d.R * T2 * H2 / y2
+    gam_minus = fm1 * d.R * T1 * H1 / y1 + fm2 * d.R * T2 * H2 / y2
+    N = k_d * xv_dot + Fad_dot - lam * w_d
+    Gam = ca.fmax(ca.if_else(N >= 0, gam_plus, gam_minus), hpa.GAM_FLOOR)
+    u_raw = N / Gam
+    return (delta, delta * w_d, ca.fmin(ca.fmax(u_raw, -d.u_max), d.u_max), ca.fabs(u_raw) > d.u_max,
+            fp1 * Phi1 - fp2 * Phi2, fm1 * Phi1 - fm2 * Phi2)
+
+
+def _bound(d: hpa.Design, u_des, u_valve, g_plus, g_minus, alpha, hold, lag_ratio, avail, virtual):
+    """The closest feasible command with ``beta = 1`` (the tank's reserve plus the virtual exchange
+    ``virtual``) and with ``beta = 0``: ``(cmd_1, ok_1, cmd_0, ok_0)`` (docs/theory.md, the flywheel bound)."""
+    def power(cmd):
+        return hpa._committed_power(cmd, u_valve, g_plus, g_minus, alpha, hold, lag_ratio)
+
+    kinks = (-alpha * u_valve / (1 - alpha), -hold * u_valve / (1 - hold))
+    cmd_1, ok_1 = hpa._closest_feasible(u_des, avail + virtual, power, kinks, d.u_max)
+    cmd_0, ok_0 = hpa._closest_feasible(u_des, avail, power, kinks, d.u_max)
+    return cmd_1, ok_1, cmd_0, ok_0
+
+
+def _side_functions(d: hpa.Design, key: tuple) -> dict[str, ca.Function]:
+    """``energy: [x, P1, P2] -> [W_act, Phi1, Phi2]`` (hpa._actuator_energy) and ``side: [x, P1, P2,
+    Fad, Fad', xv', lambda, Phi1, Phi2, u_v, alpha, hold, tau_v/dt, avail, Fa xv'_mid] -> [``
+    :func:`_stage2`, :func:`_bound` ``]`` for one design, cached by ``key``."""
+    if key in _SIDE_FUNCTIONS:
+        return _SIDE_FUNCTIONS[key]
+    opts = {"never_inline": True}
+    v = ca.SX.sym("v", 3)
+    energy = ca.Function("tele_actuator_energy", [v], [ca.vertcat(*hpa._actuator_energy(d, v[0], v[1], v[2]))], opts)
+    v = ca.SX.sym("v", 15)
+    stage2 = _stage2(d, *(v[k] for k in range(9)))
+    bound = _bound(d, stage2[2], v[9], stage2[4], stage2[5], *(v[k] for k in range(10, 15)))
+    side = ca.Function("tele_actuator_step", [v], [ca.vertcat(*stage2, *bound)], opts)
+    _SIDE_FUNCTIONS[key] = out = {"energy": energy, "side": side}
+    return out
+
+
+def _shared_code(ss) -> dict[str, dict[str, ca.Function] | None]:
+    """Per side name, its design's shared functions, or None (electric, or inlined)."""
+    first = next((s.key for s in ss if s.kind == "pneumatic"), None)
+    return {s.name: _side_functions(s.design, s.key) if s.kind == "pneumatic" and s.key == first else None
+            for s in ss}
+
+
 def _step(model, ss, s_raw, m_raw, prm):
     names = layout(model)
     slaves = [s for s in ss if s.role == "slave"]
@@ -271,13 +345,19 @@ def _step(model, ss, s_raw, m_raw, prm):
     dt, rho, eta, Mv = prm["dt"], prm["rho"], prm["eta"], prm["Mv"]
 
     # per-side measured quantities
+    shared_code = _shared_code(ss)
     sense = []
     for s, m in zip(ss, meas):
         if s.kind == "pneumatic":
             d = s.design
             a, b = m["P1"] * d.A1, m["P2"] * d.A2
             Fa = a - b - d.Po * d.Ap
-            W, Phi1, Phi2 = hpa._actuator_energy(d, m["x"], m["P1"], m["P2"])
+            code = shared_code[s.name]
+            if code:
+                e = code["energy"](ca.vertcat(m["x"], m["P1"], m["P2"]))
+                W, Phi1, Phi2 = e[0], e[1], e[2]
+            else:
+                W, Phi1, Phi2 = hpa._actuator_energy(d, m["x"], m["P1"], m["P2"])
             sense.append({"Fa": Fa, "W": W, "Phi1": Phi1, "Phi2": Phi2, "a": a, "b": b})
         else:
             sense.append({})
@@ -336,38 +416,8 @@ def _step(model, ss, s_raw, m_raw, prm):
     Fad = [Fad[i] for i in range(len(ss))]
     Fad_dot = [Fad_dot[i] for i in range(len(ss))]
 
-    # stage 2 per pneumatic actuator (THEORY §6.2 divided form, shared xv'), and the electric force
-    u_des, saturated, st2 = [], [], []
-    for s, m, se, i in zip(ss, meas, sense, range(len(ss))):
-        if s.kind == "electric":
-            limit = s.force_limit
-            u_des.append(ca.fmin(ca.fmax(Fad[i], -limit), limit))
-            saturated.append(ca.fabs(Fad[i]) > limit)
-            st2.append({})
-            continue
-        d = s.design
-        x, P1, P2 = m["x"], m["P1"], m["P2"]
-        T1, T2 = d.temperature(P1), d.temperature(P2)
-        y1, y2 = d.L1o + x, d.L2o - x
-        delta = d.offset(x, P1, P2, d.Po * d.Ap + Fad[i])
-        z1, z2 = delta / y1, -delta / y2
-        a, b = se["a"], se["b"]
-        k_d = a * d.K(z1) / y1 + b * d.K(z2) / y2
-        w_d = a * d.g(z1) - b * d.g(z2)
-        H1, H2 = d.H(z1), d.H(z2)
-        fp1, fp2 = d.path_fluxes(P1, P2, T1, T2, True)
-        fm1, fm2 = d.path_fluxes(P1, P2, T1, T2, False)
-        gam_plus = fp1 * d.R * T1 * H1 / y1 + fp2 * d.R * T2 * H2 / y2
-        gam_minus = fm1 * d.R * T1 * H1 / y1 + fm2 * d.R * T2 * H2 / y2
-        N = k_d * xv_dot + Fad_dot[i] - prm["lam"] * w_d
-        Gam = ca.fmax(ca.if_else(N >= 0, gam_plus, gam_minus), hpa.GAM_FLOOR)
-        u_raw = N / Gam
-        u_des.append(ca.fmin(ca.fmax(u_raw, -d.u_max), d.u_max))
-        saturated.append(ca.fabs(u_raw) > d.u_max)
-        st2.append({"W_e": delta * w_d, "delta": delta, "g1_plus": fp1 * se["Phi1"] - fp2 * se["Phi2"],
-                    "g1_minus": fm1 * se["Phi1"] - fm2 * se["Phi2"]})
-
-    # the bound, per port, against the mid-step virtual exchange predicted with every beta = 1
+    # stage 2 per pneumatic actuator (THEORY §6.2 divided form, shared xv') and its bound, per port,
+    # against the mid-step virtual exchange predicted with every beta = 1; the electric force
     hold = ca.exp(-dt / prm["tau_v"])
     alpha = prm["tau_v"] / dt * (1 - hold)
     lag_ratio = prm["tau_v"] / dt
@@ -378,23 +428,39 @@ def _step(model, ss, s_raw, m_raw, prm):
 
     Fa_now = [se["Fa"] if s.kind == "pneumatic" else None for s, se in zip(ss, sense)]
     # an electric master's force is its command; its prediction uses the desired (limited) force
-    Fa_pred = [Fa_now[i] if ss[i].kind == "pneumatic" else u_des[i] for i in range(len(ss))]
+    electric_des = {i: ca.fmin(ca.fmax(Fad[i], -s.force_limit), s.force_limit)
+                    for i, s in enumerate(ss) if s.kind == "electric"}
+    Fa_pred = [Fa_now[i] if ss[i].kind == "pneumatic" else electric_des[i] for i in range(len(ss))]
     xv_dot_mid = xv_dot + 0.5 * dt * _virtual_force(Fa_pred, [1.0] * len(ss)) / Mv
+    u_des, saturated, st2 = [], [], []
     u_cmd, betas, limited, feasible0 = [], [], [], []
-    for s, m, ps, c2, i in zip(ss, meas, ports, st2, range(len(ss))):
+    for s, m, se, ps, i in zip(ss, meas, sense, ports, range(len(ss))):
         avail = (tanks[i] - prm[f"E_min_{s.name}"]) / dt
         if s.kind == "pneumatic":
             d = s.design
+            x, P1, P2 = m["x"], m["P1"], m["P2"]
             u_valve = ps["u_valve"]
-
-            def power(cmd, u_valve=u_valve, c2=c2):
-                return hpa._committed_power(cmd, u_valve, c2["g1_plus"], c2["g1_minus"], alpha, hold, lag_ratio)
-
-            kinks = (-alpha * u_valve / (1 - alpha), -hold * u_valve / (1 - hold))
-            cmd_1, f1 = hpa._closest_feasible(u_des[i], avail + Fa_now[i] * xv_dot_mid, power, kinks, d.u_max)
-            cmd_0, f0 = hpa._closest_feasible(u_des[i], avail, power, kinks, d.u_max)
-            lim = ca.logic_and(f1, ca.fabs(cmd_1 - u_des[i]) > 1e-15 * d.u_max)
+            code = shared_code[s.name]
+            if code:
+                o = code["side"](ca.vertcat(x, P1, P2, Fad[i], Fad_dot[i], xv_dot, prm["lam"], se["Phi1"], se["Phi2"],
+                                            u_valve, alpha, hold, lag_ratio, avail, Fa_now[i] * xv_dot_mid))
+                delta, W_e, u_d, sat, g1_plus, g1_minus = (o[k] for k in range(6))
+                sat = sat != 0
+                cmd_1, f1, cmd_0, f0 = o[6], o[7] != 0, o[8], o[9] != 0
+            else:
+                delta, W_e, u_d, sat, g1_plus, g1_minus = _stage2(d, x, P1, P2, Fad[i], Fad_dot[i], xv_dot,
+                                                                   prm["lam"], se["Phi1"], se["Phi2"])
+                cmd_1, f1, cmd_0, f0 = _bound(d, u_d, u_valve, g1_plus, g1_minus, alpha, hold, lag_ratio, avail,
+                                              Fa_now[i] * xv_dot_mid)
+            u_des.append(u_d)
+            saturated.append(sat)
+            st2.append({"W_e": W_e, "delta": delta, "g1_plus": g1_plus, "g1_minus": g1_minus})
+            lim = ca.logic_and(f1, ca.fabs(cmd_1 - u_d) > 1e-15 * d.u_max)
         else:
+            limit = s.force_limit
+            u_des.append(electric_des[i])
+            saturated.append(ca.fabs(Fad[i]) > limit)
+            st2.append({})
             # predicted master velocity at mid-step, from the design model with the desired force
             vm_mid = xdot_f[i] + 0.5 * dt * (u_des[i] + f) / s.mass
             F_d = u_des[i]
@@ -494,7 +560,9 @@ def _init(model, ss, m_raw, prm):
         p = {"E_f": prm[f"E_f0_{s.name}"], "x_prev": m["x"], "virtual_pending": 0.0, "xdot_f": m["xdot"]}
         if s.kind == "pneumatic":
             d = s.design
-            W, _, _ = hpa._actuator_energy(d, m["x"], m["P1"], m["P2"])
+            code = _shared_code(ss)[s.name]
+            W = (code["energy"](ca.vertcat(m["x"], m["P1"], m["P2"]))[0] if code
+                 else hpa._actuator_energy(d, m["x"], m["P1"], m["P2"])[0])
             p.update(W_prev=W, Fa_prev=m["P1"] * d.A1 - m["P2"] * d.A2 - d.Po * d.Ap, u_valve=0.0)
         else:
             p.update(Fa_prev=0.0)

@@ -90,9 +90,11 @@ BUDGETS = {
     "controller_step_instructions": {"isothermal": 5000, "adiabatic": 10000},
 }
 # a family's own budgets replace those above (issue 10: the teleoperator of tele_plate4, one master
-# and four slaves, within 20,000 instructions and 32 KB of text on a Cortex-M4F)
+# and four slaves, within 20,000 instructions and 32 KB of text on a Cortex-M4F). Its stack: every
+# actuator's values stay live across the other actuators' calls of the shared static helpers
+# (derive/teleoperator.py), which spill them; tele_plate4 measures 1,036 B
 FAMILY_BUDGETS = {
-    "teleoperation": {"firmware_text_bytes": 32 * 1024,
+    "teleoperation": {"firmware_text_bytes": 32 * 1024, "stack_bytes": 1536,
                       "controller_step_instructions": {"isothermal": 20000, "adiabatic": 20000}},
 }
 CONTROLLER = "controller_step"

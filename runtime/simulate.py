@@ -216,6 +216,7 @@ def simulate(scenario: Scenario, controller=None, progress: bool | None = None, 
     probe[pnames.index("dt")] = 0.0
     n_u = {p.name: p for p in plant_step.input_ports}["u_cmd"].size
     y0 = plant_step(state=state0, u_cmd=np.zeros(n_u), env=env[0], params=probe)["y"]
+    _check_initial_pressures(scenario, y_names, y0)
 
     rng = np.random.default_rng(scenario.seed)
     sigma, quantum = scenario.noise(controller.meas_names, controller.meas_units)
@@ -250,6 +251,23 @@ def simulate(scenario: Scenario, controller=None, progress: bool | None = None, 
     metrics = compute_metrics(log, scenario, controller, wall, n / rate, ctrl_state0)
     return Result(scenario, log, metrics, dict(getattr(controller, "gains", {})), pvalues,
                   {"calls_per_step": calls, "controller_init_state": ctrl_state0, "controller": controller})
+
+
+def _check_initial_pressures(scenario: Scenario, y_names, y0) -> None:
+    """The start's force balance within ambient to supply (the manifest's ``system.initial_pressures``)."""
+    spec = scenario.system.get("initial_pressures")
+    if not spec:
+        return
+    lo, hi = spec["range"]
+    for name in spec["outputs"]:
+        value = float(y0[list(y_names).index(name)])
+        if not lo * (1 - 1e-9) <= value <= hi * (1 + 1e-9):
+            raise ScenarioError(
+                f"{scenario.path}: initial: the start's force balance needs {name.removesuffix('_true')} = "
+                f"{value:.6g} Pa; allowed range [{lo:g}, {hi:g}] Pa (ambient to supply): the forces at the start "
+                "(human.stiffness x the intent's distance + human.damping x |initial.velocity|, a wall, the "
+                "load's weight) are more than chamber 1 balances with initial.pressure_2; lower them or "
+                "change initial.pressure_2")
 
 
 def _loop_c(controller, state0, pb, meas_idx, noise, quantised, env, calls, plant_log, ctrl_log, n, verbose,

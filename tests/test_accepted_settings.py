@@ -109,3 +109,20 @@ def test_the_edges_of_the_accepted_ranges_stay_passive(model):
 ])
 def test_the_hostile_campaigns_worst_edges_are_rejected(overrides, words):
     _assert_rejected(overrides, words)
+
+
+def test_a_start_chamber_1_cannot_balance_is_rejected_when_the_run_starts():
+    """The hostile campaign's largest class on hpa_iso (8 of its 10 violations, g down to -7.7 J): a
+    person pushing 225 N at the start (human.damping = 1000 N s/m at -0.22 m/s) needs chamber 1
+    below vacuum; plant_init floored it at 1 kPa, where its measurement flickered across the
+    controller's validity limit. The start's balance must lie between ambient and supply."""
+    overrides = ["human.damping=1000", "initial.velocity=-0.2247", "initial.position=0.05",
+                 'human.intent={ kind = "sine", amplitude = 0.027, frequency = 0.98, offset = 0.05 }']
+    with pytest.raises(ScenarioError) as err:
+        simulate(load_scenario("hpa_iso_free", overrides=overrides), progress=False)
+    message = str(err.value)
+    assert "hpa_iso_free.toml: initial:" in message and "\n" not in message
+    assert "needs P1 = " in message and "allowed range [101325, 600000] Pa" in message
+    assert "initial.pressure_2" in message
+    # a start the balance can hold is kept, and stays passive
+    assert _g("hpa_iso_free", ["human.damping=100", "initial.velocity=-0.2247", "initial.position=0.05"]) >= 0.0

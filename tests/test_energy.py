@@ -139,3 +139,34 @@ def test_symbolic_check_catches_a_wrong_effort(monkeypatch):
     monkeypatch.setattr(energy, "chamber_effort", lambda P, process, gas: gas.Cp * (P / gas.Po - 1) * gas.To)
     ok, detail = ob.symbolic_single_chamber.__wrapped__("adiabatic")
     assert not ok and "effort" in detail
+
+
+def test_the_isothermal_storage_overcounts_a_fast_compression():
+    """docs/theory.md "The isothermal design and real air" [R]: along a closed isentropic process
+    (``P V^gamma``, ``T V^(gamma-1)`` constant) the air's exergy ``X(P, T, V)`` changes by exactly the
+    piston's work ``-(P - Po) V'``, and the isothermal design's ``W_act(P, V)`` by
+    ``(gamma - 1) P ln(P/Po) (-V')`` more (an expansion refunds it). Checked to 40 digits at
+    compressions and expansions, with the energy module's own functions."""
+    from derive.energy import chamber_exergy, chamber_work
+    from derive.gas import Gas
+
+    gas = Gas(sp.Rational(28705, 100), sp.Rational(7, 5), sp.Integer(101325), sp.Rational(29315, 100))
+    t = sp.Symbol("t", real=True)
+    V = sp.Function("V", positive=True)(t)
+    P0, V0, T0 = sp.Integer(400000), sp.Rational(1, 10000), sp.Rational(29315, 100)
+    P = P0 * (V0 / V) ** gas.gamma
+    T = T0 * (V0 / V) ** (gas.gamma - 1)
+    Vd = sp.Derivative(V, t)
+    work = -(P - gas.Po) * Vd
+    iso_excess = sp.diff(chamber_work(P, V, "isothermal", gas), t) - work
+    exergy_excess = sp.diff(chamber_exergy(P, T, V, gas), t) - work
+    claim = -(gas.gamma - 1) * P * sp.log(P / gas.Po) * Vd
+    for v, vd in [(sp.Rational(5, 100000), sp.Rational(-1, 10)), (sp.Rational(3, 100000), -1),
+                  (sp.Rational(8, 100000), sp.Rational(1, 50)), (sp.Rational(12, 100000), sp.Rational(1, 5))]:
+        at = {Vd: vd}
+        e_iso = sp.N(iso_excess.subs(at).subs(V, v), 50)
+        e_claim = sp.N(claim.subs(at).subs(V, v), 50)
+        e_x = sp.N(exergy_excess.subs(at).subs(V, v), 50)
+        assert abs(e_iso - e_claim) <= sp.Float("1e-40") * abs(e_claim), (v, vd, e_iso, e_claim)
+        assert abs(e_x) <= sp.Float("1e-40") * abs(e_claim), (v, vd, e_x)
+        assert (e_iso > 0) == (vd < 0)  # a debt on compression (P > Po here), a refund on expansion

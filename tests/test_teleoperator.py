@@ -310,9 +310,10 @@ def test_model_files_outside_the_family_are_rejected_by_key(tmp_path, edit, word
 
 def test_plate4_controller_on_the_cortex_m4f(tmp_path):
     """Issue 10: ``controller_step`` of tele_plate4 (one master, four slaves) within 20,000
-    instructions per call on QEMU's Cortex-M4F, float32 errors within the firmware tolerance, no
-    double-precision helpers, the stack within 1 KB. (Its text, 44 KB at -Os, is over issue 10's
-    32 KB: every actuator's stage 2, roots and bound are emitted inline; docs/theory.md.)"""
+    instructions per call on QEMU's Cortex-M4F and the firmware (controller_init, controller_step,
+    their static helpers and libm) within 32 KB of text, float32 errors within the firmware
+    tolerance, no double-precision helpers, the stack within the family's 1.5 KB. Each actuator's
+    root, stage 2 and bound are one static helper called per actuator (44 KB inline)."""
     from runtime import firmware as fw
 
     from conftest import IN_CI
@@ -324,5 +325,8 @@ def test_plate4_controller_on_the_cortex_m4f(tmp_path):
     budgets = rep["budgets"]
     assert budgets["controller_step_instructions"]["limit"] == 20000
     assert budgets["controller_step_instructions"]["ok"], step["instructions_max"]
+    assert budgets["firmware_text_bytes"]["limit"] == 32 * 1024
+    assert budgets["firmware_text_bytes"]["ok"], budgets["firmware_text_bytes"]
+    assert budgets["stack_bytes"]["limit"] == 1536
     assert budgets["max_rel_error"]["ok"] and budgets["no_double_symbols"]["ok"] and budgets["stack_bytes"]["ok"]
     assert step["vectors"] >= 256  # replayed from the model's closed-loop scenarios

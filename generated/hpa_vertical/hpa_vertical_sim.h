@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: a268d9be3b4517abe6403faa93475a697ab55cac1f99cf0d84a30d2889b4fd4b
+ * generator hash: 86e442c2ffb0a280d35bbf8fd6849cd2d68e57449f35b3c594b5fbc6acf711a6
  * Arithmetic operations per function:
  *   plant_step                    41543
  *   plant_init                       77

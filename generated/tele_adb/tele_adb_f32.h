@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: a268d9be3b4517abe6403faa93475a697ab55cac1f99cf0d84a30d2889b4fd4b
+ * generator hash: 86e442c2ffb0a280d35bbf8fd6849cd2d68e57449f35b3c594b5fbc6acf711a6
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      934
  *   energy_rates                    817
- *   controller_init                 723
- *   controller_step                3378
+ *   controller_init                 929
+ *   controller_step                3990
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ADB_F32_H
@@ -247,10 +247,10 @@ int tele_adb_f32_energy_rates(const float *in, float *out);
 /* tele_adb_f32_controller_init: initial teleoperator state from the first measurement. [R] THEORY §7; tests/test_teleoperator.py
  *   in:  meas[9] (mixed), params[21] (mixed)
  *   out: state[18] (mixed)
- *   operations: 723 (add 188, mul 232, div 62, sqrt 2, transcendental 36, compare 128, select 75) */
+ *   operations: 929 (add 246, mul 304, div 66, sqrt 2, transcendental 52, compare 160, select 99) */
 #define TELE_ADB_F32_CONTROLLER_INIT_N_IN 30
 #define TELE_ADB_F32_CONTROLLER_INIT_N_OUT 18
-#define TELE_ADB_F32_CONTROLLER_INIT_N_WORK 52  /* scalar temporaries on the stack */
+#define TELE_ADB_F32_CONTROLLER_INIT_N_WORK 18  /* scalar temporaries on the stack */
 #define TELE_ADB_F32_CONTROLLER_INIT_IN_MEAS 0
 #define TELE_ADB_F32_CONTROLLER_INIT_IN_MEAS_X_MASTER 0
 #define TELE_ADB_F32_CONTROLLER_INIT_IN_MEAS_XDOT_MASTER 1
@@ -307,10 +307,10 @@ int tele_adb_f32_controller_init(const float *in, float *out);
 /* tele_adb_f32_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 3378 (add 875, mul 806, div 211, sqrt 16, transcendental 103, compare 824, select 543) */
+ *   operations: 3990 (add 1017, mul 920, div 229, sqrt 16, transcendental 131, compare 1030, select 647) */
 #define TELE_ADB_F32_CONTROLLER_STEP_N_IN 48
 #define TELE_ADB_F32_CONTROLLER_STEP_N_OUT 53
-#define TELE_ADB_F32_CONTROLLER_STEP_N_WORK 223  /* scalar temporaries on the stack */
+#define TELE_ADB_F32_CONTROLLER_STEP_N_WORK 128  /* scalar temporaries on the stack */
 #define TELE_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define TELE_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define TELE_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_electric.toml; edit that file or derive/ and run `make generate`.
  * model hash:     b7a6ba64b9b149198ade6b8ef25a6d9e6e93866b3e0d457a4c0d49a2e7f79b9a
- * generator hash: a268d9be3b4517abe6403faa93475a697ab55cac1f99cf0d84a30d2889b4fd4b
+ * generator hash: 86e442c2ffb0a280d35bbf8fd6849cd2d68e57449f35b3c594b5fbc6acf711a6
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      235
  *   energy_rates                    111
- *   controller_init                 152
- *   controller_step                1558
+ *   controller_init                 241
+ *   controller_step                1845
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ELECTRIC_H
@@ -247,10 +247,10 @@ int tele_electric_energy_rates(const double *in, double *out);
 /* tele_electric_controller_init: initial teleoperator state from the first measurement. [R] THEORY §7; tests/test_teleoperator.py
  *   in:  meas[7] (mixed), params[21] (mixed)
  *   out: state[16] (mixed)
- *   operations: 152 (add 44, mul 33, div 8, sqrt 1, transcendental 2, compare 41, select 23) */
+ *   operations: 241 (add 73, mul 59, div 12, sqrt 1, transcendental 4, compare 57, select 35) */
 #define TELE_ELECTRIC_CONTROLLER_INIT_N_IN 28
 #define TELE_ELECTRIC_CONTROLLER_INIT_N_OUT 16
-#define TELE_ELECTRIC_CONTROLLER_INIT_N_WORK 28  /* scalar temporaries on the stack */
+#define TELE_ELECTRIC_CONTROLLER_INIT_N_WORK 13  /* scalar temporaries on the stack */
 #define TELE_ELECTRIC_CONTROLLER_INIT_IN_MEAS 0
 #define TELE_ELECTRIC_CONTROLLER_INIT_IN_MEAS_X_MASTER 0
 #define TELE_ELECTRIC_CONTROLLER_INIT_IN_MEAS_XDOT_MASTER 1
@@ -303,10 +303,10 @@ int tele_electric_controller_init(const double *in, double *out);
 /* tele_electric_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[16] (mixed), meas[7] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[16] (mixed), diag[27] (mixed), command[2] (mixed)
- *   operations: 1558 (add 411, mul 250, div 71, sqrt 6, transcendental 17, compare 497, select 306) */
+ *   operations: 1845 (add 481, mul 297, div 80, sqrt 6, transcendental 23, compare 600, select 358) */
 #define TELE_ELECTRIC_CONTROLLER_STEP_N_IN 44
 #define TELE_ELECTRIC_CONTROLLER_STEP_N_OUT 47
-#define TELE_ELECTRIC_CONTROLLER_STEP_N_WORK 170  /* scalar temporaries on the stack */
+#define TELE_ELECTRIC_CONTROLLER_STEP_N_WORK 121  /* scalar temporaries on the stack */
 #define TELE_ELECTRIC_CONTROLLER_STEP_IN_STATE 0
 #define TELE_ELECTRIC_CONTROLLER_STEP_IN_STATE_XV 0
 #define TELE_ELECTRIC_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     a3dd1251d02f9c3ae24678313ac5728bdcfc0f6ada16fc8aef965e4fa5022515
- * generator hash: a268d9be3b4517abe6403faa93475a697ab55cac1f99cf0d84a30d2889b4fd4b
+ * generator hash: 86e442c2ffb0a280d35bbf8fd6849cd2d68e57449f35b3c594b5fbc6acf711a6
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      235
  *   energy_rates                    111
- *   controller_init                 277
- *   controller_step                2440
+ *   controller_init                 455
+ *   controller_step                3018
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ISO_H
@@ -247,10 +247,10 @@ int tele_iso_energy_rates(const double *in, double *out);
 /* tele_iso_controller_init: initial teleoperator state from the first measurement. [R] THEORY §7; tests/test_teleoperator.py
  *   in:  meas[9] (mixed), params[21] (mixed)
  *   out: state[18] (mixed)
- *   operations: 277 (add 88, mul 66, div 16, sqrt 2, transcendental 4, compare 62, select 39) */
+ *   operations: 455 (add 146, mul 118, div 24, sqrt 2, transcendental 8, compare 94, select 63) */
 #define TELE_ISO_CONTROLLER_INIT_N_IN 30
 #define TELE_ISO_CONTROLLER_INIT_N_OUT 18
-#define TELE_ISO_CONTROLLER_INIT_N_WORK 43  /* scalar temporaries on the stack */
+#define TELE_ISO_CONTROLLER_INIT_N_WORK 18  /* scalar temporaries on the stack */
 #define TELE_ISO_CONTROLLER_INIT_IN_MEAS 0
 #define TELE_ISO_CONTROLLER_INIT_IN_MEAS_X_MASTER 0
 #define TELE_ISO_CONTROLLER_INIT_IN_MEAS_XDOT_MASTER 1
@@ -307,10 +307,10 @@ int tele_iso_controller_init(const double *in, double *out);
 /* tele_iso_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 2440 (add 681, mul 430, div 123, sqrt 12, transcendental 31, compare 692, select 471) */
+ *   operations: 3018 (add 821, mul 528, div 141, sqrt 12, transcendental 43, compare 898, select 575) */
 #define TELE_ISO_CONTROLLER_STEP_N_IN 48
 #define TELE_ISO_CONTROLLER_STEP_N_OUT 53
-#define TELE_ISO_CONTROLLER_STEP_N_WORK 191  /* scalar temporaries on the stack */
+#define TELE_ISO_CONTROLLER_STEP_N_WORK 128  /* scalar temporaries on the stack */
 #define TELE_ISO_CONTROLLER_STEP_IN_STATE 0
 #define TELE_ISO_CONTROLLER_STEP_IN_STATE_XV 0
 #define TELE_ISO_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_plate4.toml; edit that file or derive/ and run `make generate`.
  * model hash:     aa955e07a77d18fd0b19dcb4f8cd9b7af95e59e3c255f3590e88443d3f8b4dd0
- * generator hash: a268d9be3b4517abe6403faa93475a697ab55cac1f99cf0d84a30d2889b4fd4b
+ * generator hash: 86e442c2ffb0a280d35bbf8fd6849cd2d68e57449f35b3c594b5fbc6acf711a6
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      235
  *   energy_rates                    111
- *   controller_init                 685
- *   controller_step                5752
+ *   controller_init                1130
+ *   controller_step                7203
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_PLATE4_H
@@ -247,10 +247,10 @@ int tele_plate4_energy_rates(const double *in, double *out);
 /* tele_plate4_controller_init: initial teleoperator state from the first measurement. [R] THEORY §7; tests/test_teleoperator.py
  *   in:  meas[21] (mixed), params[36] (mixed)
  *   out: state[39] (mixed)
- *   operations: 685 (add 220, mul 165, div 40, sqrt 5, transcendental 10, compare 152, select 93) */
+ *   operations: 1130 (add 365, mul 295, div 60, sqrt 5, transcendental 20, compare 232, select 153) */
 #define TELE_PLATE4_CONTROLLER_INIT_N_IN 57
 #define TELE_PLATE4_CONTROLLER_INIT_N_OUT 39
-#define TELE_PLATE4_CONTROLLER_INIT_N_WORK 55  /* scalar temporaries on the stack */
+#define TELE_PLATE4_CONTROLLER_INIT_N_WORK 33  /* scalar temporaries on the stack */
 #define TELE_PLATE4_CONTROLLER_INIT_IN_MEAS 0
 #define TELE_PLATE4_CONTROLLER_INIT_IN_MEAS_X_MASTER 0
 #define TELE_PLATE4_CONTROLLER_INIT_IN_MEAS_XDOT_MASTER 1
@@ -355,10 +355,10 @@ int tele_plate4_controller_init(const double *in, double *out);
 /* tele_plate4_controller_step: one fixed-step update of the passive teleoperator, 4 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[39] (mixed), meas[21] (mixed), params[36] (mixed)
  *   out: u[5] (mixed), next_state[39] (mixed), diag[64] (mixed), command[5] (mixed)
- *   operations: 5752 (add 1632, mul 1024, div 291, sqrt 30, transcendental 73, compare 1586, select 1116) */
+ *   operations: 7203 (add 1982, mul 1275, div 336, sqrt 30, transcendental 103, compare 2101, select 1376) */
 #define TELE_PLATE4_CONTROLLER_STEP_N_IN 96
 #define TELE_PLATE4_CONTROLLER_STEP_N_OUT 113
-#define TELE_PLATE4_CONTROLLER_STEP_N_WORK 291  /* scalar temporaries on the stack */
+#define TELE_PLATE4_CONTROLLER_STEP_N_WORK 242  /* scalar temporaries on the stack */
 #define TELE_PLATE4_CONTROLLER_STEP_IN_STATE 0
 #define TELE_PLATE4_CONTROLLER_STEP_IN_STATE_XV 0
 #define TELE_PLATE4_CONTROLLER_STEP_IN_STATE_XV_DOT 1
