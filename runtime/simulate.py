@@ -576,8 +576,9 @@ def plot(result: Result, path: str | Path) -> Path:
         truth_v, virt_v = pair["velocity"]
         ax = axes[i, 0]
         ax.plot(t, log[truth_v], label=f"{truth_v} ({label})", lw=1.0)
-        v = virtual(virt_v)
-        if v is not None:
+        if virt_v in names:  # a second measured port (a slave)
+            ax.plot(t, log[virt_v], "--", label=virt_v, lw=1.0)
+        elif (v := virtual(virt_v)) is not None:
             ax.plot(t, v, "--", label=f"{virt_v} (virtual)", lw=1.0)
         ax.set_ylabel("velocity [m/s]")
         ax.set_title(f"velocity co-ordination, {label} (cf. Figs. 5.6-5.7)", fontsize=9)
@@ -591,17 +592,29 @@ def plot(result: Result, path: str | Path) -> Path:
             label = f["gain"] if isinstance(f["gain"], str) else " ".join(f["gain"])
             ax.plot(t, log[f["actual"]], label=f"{f['actual']} (actuator)", lw=1.0)
             ax.plot(t, gain * log[f["reference"]], "--", label=f"{label} {f['reference']} (= {gain:g})", lw=1.0)
+            ax.set_title(f"amplified force, {label} (cf. Figs. 5.8-5.9)", fontsize=9)
+        else:  # a port without a scaling law (a slave): its actuator's force, the desired one, the environment's
+            env = system["ports"].get(label, {}).get("environment", {}).get("force")
+            for column, style, what in ((f"Fa_{label}", "-", "actuator"), (f"diag_Fad_{label}", "--", "desired"),
+                                        (env, ":", "environment")):
+                if column in names:
+                    ax.plot(t, log[column], style, label=f"{column} ({what})", lw=1.0)
+            ax.set_title(f"forces, {label}", fontsize=9)
         ax.set_ylabel("force [N]")
-        ax.set_title(f"amplified force, {label} (cf. Figs. 5.8-5.9)", fontsize=9)
-        ax.legend(fontsize=8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
 
     ax = axes[len(pairs), 0]
+    drawn = set()
     for pair in pairs:
         truth_x, virt_x = pair["position"]
-        ax.plot(t, 1e3 * log[truth_x], label=truth_x, lw=1.0)
-        xv = virtual(virt_x)
-        if xv is not None:
+        if truth_x not in drawn:
+            ax.plot(t, 1e3 * log[truth_x], label=truth_x, lw=1.0)
+            drawn.add(truth_x)
+        xv = log[virt_x] if virt_x in names else virtual(virt_x)
+        if xv is not None and virt_x not in drawn:
             ax.plot(t, 1e3 * xv, "--", label=virt_x, lw=1.0)
+            drawn.add(virt_x)
         human = system["ports"].get(sc.human_port, {}).get("human", {})
         if pair["name"] == sc.human_port and human.get("intent") in names:
             ax.plot(t, 1e3 * log[human["intent"]], ":", label="intent", lw=1.0)
@@ -647,7 +660,7 @@ def plot(result: Result, path: str | Path) -> Path:
     ax.set_title("passivity", fontsize=9)
     ax.legend(fontsize=8)
 
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.35 / (3.4 * rows)))  # room for the title
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

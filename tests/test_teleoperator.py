@@ -145,6 +145,83 @@ def test_lyapunov_identity_on_the_generated_c(tele):
     assert worst < 1e-8, worst
 
 
+def test_fad_dot_of_the_generated_c_is_the_finite_difference_along_the_design_model(tele):
+    """Issue 10 item 4: the generated ``controller_step``'s ``Fad'`` (diag ``Fad_dot_<side>``) equals
+    the 4th-order central difference of its ``Fad`` along a trajectory of the design model
+    (``xm'' = (Fam + f)/Mm``, ``xs_j'' = Fas_j/Ms_j``, ``xv'' = (rho eta f - rho Fam - sum Fas)/Mv``,
+    RK4 here), with smooth actuator forces set through the chamber pressures and a constant
+    person's force; an electric master's force is its own command ``Fad`` (a closed loop). The
+    filters are held at the trajectory (``xdot_f = xdot``, ``f = Fh``, ``f' = 0``) as in
+    :func:`_random_point`; ``rho = 2`` so the master's terms are weighted."""
+    model, compiled, ss, lay = tele
+    gains = dict(tp.default_gains(model), rho=2.0)
+    gains.update({k: 1e7 for k in gains if k.startswith("E_max_")})
+    params = _vec(gains, lay["params"])
+    slaves = [s for s in ss if s.role == "slave"]
+    rho, eta, Mv, Mm = gains["rho"], gains["eta"], gains["Mv"], ss[0].mass
+    n = len(ss)
+    rng = np.random.default_rng(7 + n)
+    amp, omega, phase = rng.uniform(5, 30, n), rng.uniform(5, 30, n), rng.uniform(0, 6, n)
+    bias = rng.uniform(-20, 20, n)
+    Fh = float(rng.uniform(-15, 15))
+
+    def forces(t):  # smooth pneumatic forces, one per side (an electric master's is its command)
+        return bias + amp * np.sin(omega * t + phase)
+
+    def evaluate(t, y):
+        q, q_dot = y[:n + 1], y[n + 1:]  # sides in order, then xv
+        F = forces(t)
+        meas, state = {"Fh": Fh}, {"xv": q[n], "xv_dot": q_dot[n], "f": Fh, "f_dot": 0.0}
+        for i, s in enumerate(ss):
+            meas.update({f"x_{s.name}": q[i], f"xdot_{s.name}": q_dot[i]})
+            if s.kind == "pneumatic":
+                d = s.design
+                P2 = 3.0e5
+                meas.update({f"P1_{s.name}": (F[i] + P2 * d.A2 + d.Po * d.Ap) / d.A1, f"P2_{s.name}": P2})
+                state.update({f"W_prev_{s.name}": 0.0, f"u_valve_{s.name}": 0.0})
+            state.update({f"E_f_{s.name}": 1e6, f"Fa_prev_{s.name}": 0.0, f"x_prev_{s.name}": q[i],
+                          f"virtual_pending_{s.name}": 0.0, f"xdot_f_{s.name}": q_dot[i]})
+        out = compiled.controller_step(state=_vec(state, lay["state"]), meas=_vec(meas, lay["meas"]), params=params)
+        diag = dict(zip(lay["diag"], out["diag"]))
+        assert int(diag["status"]) & (hpa.BAD_MEASUREMENT | hpa.CORRUPTED_STATE) == 0, diag["status"]
+        Fad = np.array([diag[f"Fad_{s.name}"] for s in ss])
+        Fad_dot = np.array([diag[f"Fad_dot_{s.name}"] for s in ss])
+        if ss[0].kind == "electric":
+            F[0] = Fad[0]
+        return Fad, Fad_dot, F
+
+    def rhs(t, y):
+        F = evaluate(t, y)[2]
+        acc = [(F[0] + Fh) / Mm] + [F[1 + j] / s.mass for j, s in enumerate(slaves)]
+        acc.append((rho * eta * Fh - rho * F[0] - F[1:].sum()) / Mv)
+        return np.concatenate([y[n + 1:], acc])
+
+    h, steps, stride = 5e-5, 600, 2  # FD spacing H = stride h = 1e-4 s
+    x0 = 0.05
+    y = np.concatenate([x0 + rng.uniform(-2e-3, 2e-3, n + 1), rng.uniform(-0.05, 0.05, n + 1)])
+    ys = [y]
+    for k in range(steps):
+        t = k * h
+        k1 = rhs(t, y)
+        k2 = rhs(t + h / 2, y + h / 2 * k1)
+        k3 = rhs(t + h / 2, y + h / 2 * k2)
+        k4 = rhs(t + h, y + h * k3)
+        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        ys.append(y)
+    Fad = np.array([evaluate(k * h, ys[k])[0] for k in range(steps + 1)])
+    H = stride * h
+    worst, scale, checked = 0.0, 0.0, 0
+    for k in range(2 * stride, steps - 2 * stride + 1, 10):
+        fd = (Fad[k - 2 * stride] - 8 * Fad[k - stride] + 8 * Fad[k + stride] - Fad[k + 2 * stride]) / (12 * H)
+        ours = evaluate(k * h, ys[k])[1]
+        worst = max(worst, float(np.max(np.abs(ours - fd))))
+        scale = max(scale, float(np.max(np.abs(ours))))
+        checked += 1
+    assert checked >= 50 and np.all(np.isfinite(Fad))
+    assert scale > 50.0  # the trajectory moves stage 1
+    assert worst < 1e-9 * scale, (worst, scale)  # measured 1e-13 to 2e-11 of the scale
+
+
 @pytest.mark.parametrize("element", ["x", "xdot", "P1", "P2", "Fh"])
 @pytest.mark.parametrize("value", [float("nan"), float("inf"), 1e9])
 def test_bad_measurements_close_every_valve_and_hold_the_state(tele, element, value):
