@@ -22,7 +22,8 @@ Tasks (all on the model's horizontal rig; person 300 N/m, 20 N s/m unless said):
 - ``lift``: lifting: the load's weight ``M g`` acts as a constant force towards -x (the scenario's
   ``release`` at t = 0; the controller's design model does not know it, as on a rig mounted
   vertically after the controller was generated for a horizontal one) and the person moves it
-  through 25 mm around 50 mm (the intent ``M g/((1 + rho) k_h)`` above), holding ``1/(1 + rho)`` of the weight;
+  through 25 mm around 50 mm (the intent ``M g/((1 + rho) k_h)`` above, ``k_h = 600`` N/m so that the
+  intent stays on the stroke), holding ``1/(1 + rho)`` of the weight;
 - ``reverse``: a viscous load (150 N s/m) moved back and forth through 25 mm around 50 mm by a
   800 N/m person: the force reverses twice per cycle.
 
@@ -48,6 +49,9 @@ TASKS = ("press", "lift", "reverse")
 FREQUENCY = 1.0  # Hz
 AMPLITUDE = 0.025  # m
 RHO = 3.0
+# the lifting person: holding 1/(1 + rho) of a 3.4 kg load's weight, a 300 N/m hand sits 28 mm above
+# the load, so the intent's top (78 + 25 mm) leaves a 100 mm stroke, which scenarios reject
+LIFT_STIFFNESS = 600.0  # N/m
 GRAVITY = 9.80665
 FAIL_FACTOR = 3.0
 REFERENCE_CYCLES = (2, 4)  # 1-based, inclusive
@@ -88,7 +92,8 @@ def task_scenario(model: str, task: str, max_time: float, volume: float | None, 
         mass = system["components"]["loads"][port]["mass"]
         weight = mass * GRAVITY
         raw["environment"] = {port: {"release": {"force": -weight, "time": 0.0}}}
-        raw["human"]["intent"]["offset"] = 0.05 + weight / ((1 + RHO) * 300.0)  # the load moves around 50 mm
+        raw["human"]["stiffness"] = LIFT_STIFFNESS
+        raw["human"]["intent"]["offset"] = 0.05 + weight / ((1 + RHO) * LIFT_STIFFNESS)  # the load moves around 50 mm
         raw["initial"] = {"position": 0.05}
     elif task == "reverse":
         raw["human"]["stiffness"] = 800.0

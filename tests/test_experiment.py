@@ -49,3 +49,14 @@ def test_a_model_without_reservoir_is_refused(capsys):
 
     assert main(["experiment", "operation-time", "hpa_iso", "hpa_im_iso", "--task", "press", "--max-time", "6"]) == 2
     assert "no supply reservoir" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("model", ["hpa_rs_iso", "hpa_im_iso", "hpa_rs_adb", "hpa_im_adb"])
+@pytest.mark.parametrize("task", experiment.TASKS)
+def test_every_task_is_a_scenario_the_model_accepts(model, task):
+    """Each task's scenario validates like a file on every reservoir model (the lifting person's
+    intent, 28 mm above the load at 300 N/m, once left the stroke and the task was rejected)."""
+    sc = experiment.task_scenario(model, task, 10.0, None, None)
+    lo, hi = sc.system["ports"][sc.human_port]["range"]
+    intent = sc.data["human"]["intent"]
+    assert lo <= intent["offset"] - intent["amplitude"] and intent["offset"] + intent["amplitude"] <= hi
