@@ -72,9 +72,12 @@ PS_RANGE = (1e3, 1e7)  # Pa: a supply pressure measurement outside it is a bad m
 PAIR_STATE = hpa.STATE + ("u_valve_2", "low", "dwell")
 PAIR_STATE_INFO = {**hpa.STATE_INFO, "u_valve_2": ("m^2", "actuator"), "low": ("1", "controller"),
                    "dwell": ("s", "controller")}
-# THEORY §9 defaults: P_L* = Po + 0.2 bar, F_sw = 0.4 (P_L* - Po) A2 (set per rig in default_gains),
-# dwell 20 ms, k_L = 20 1/s, P_fill = Po + 0.5 (P_L* - Po), dP = 0.3 bar
-PAIR_GAINS = {"dP_low": 2.0e4, "F_sw": math.nan, "t_dwell": 0.02, "k_low": 20.0, "dP_drive": 3.0e4,
+# THEORY §9 defaults: F_sw = 0.4 (P_L* - Po) A2 (set per rig in default_gains), dwell 20 ms,
+# k_L = 20 1/s, P_fill = Po + 0.5 (P_L* - Po), dP = 0.3 bar; P_L* = Po + 0.15 bar, inside §9's 0.1-0.3 bar:
+# its default 0.2 bar saved 1.97x the air pressing on the isothermal design, 0.15 bar 2.04x; 0.1 bar
+# saved 2.1x but took the adiabatic pair's worst free co-ordination to 0.504 mm, over the 0.5 mm aim
+# (docs/theory.md, the operation-time experiment; tests/test_metering_suite.py)
+PAIR_GAINS = {"dP_low": 1.5e4, "F_sw": math.nan, "t_dwell": 0.02, "k_low": 20.0, "dP_drive": 3.0e4,
               "fill_fraction": 0.5}
 PAIR_UNITS = {"dP_low": "Pa", "F_sw": "N", "t_dwell": "s", "k_low": "1/s", "dP_drive": "Pa", "fill_fraction": "1"}
 PAIR_RANGES = {"dP_low": (0.0, 1e6), "F_sw": (0.0, 1e5), "t_dwell": (0.0, 100.0), "k_low": (0.0, 1e4),
