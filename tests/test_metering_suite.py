@@ -65,3 +65,25 @@ def test_pair_is_passive_co_ordinated_and_as_good_as_the_5_3_valve(design):
         # as good as the 5/3 valve on the same runs, up to 25 % (noise realisations differ per run)
         assert worst["pair"][kind] <= 1.25 * worst["5/3"][kind] + 0.05e-3, (kind, worst)
     assert max(rates) <= SWITCH_RATE_LIMIT and peak <= 2 * SWITCH_RATE_LIMIT, (rates, peak)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", ["hpa_im_iso", "hpa_im_adb"])
+def test_valve_mismatch_in_the_plant_keeps_the_certificate(model):
+    """Issue 15 for this family: randomised runs with both true 3/2 valves drawn over a servo valve's
+    tolerances (tests/test_plant_mismatch.py ``random_mismatch``), 12 per model: g >= 0, no NaN
+    (24 per model measured worst g 0.53 / 0.61 J)."""
+    from pathlib import Path
+
+    from derive.modelfile import load_model
+    from test_plant_mismatch import random_mismatch
+
+    m = load_model(Path(__file__).resolve().parent.parent / "models" / f"{model}.toml")
+    u_max = m.rig(list(m.actuators)[0])["valve"]["u_max"]
+    rng = np.random.default_rng(sum(map(ord, model)) + 99)
+    for k in range(12):
+        kind = KINDS[k % len(KINDS)]
+        mismatch = random_mismatch(rng, u_max)
+        r = simulate(random_scenario(rng, model, kind, plant=mismatch), progress=False).metrics
+        assert r["nan_count"] == 0, (k, kind, mismatch)
+        assert r["passivity_certificate_min"] >= 0.0, (k, kind, r["passivity_certificate_min"], mismatch)

@@ -75,3 +75,28 @@ def test_float32_controller_in_a_randomised_suite():
         assert m["flavour"] == "float32" and m["nan_count"] == 0, (k, kind)
         assert m["passivity_certificate_min"] >= 0.0, (m, sc.as_toml())
         assert m["rms_master_slave_error"] <= TARGET[kind], (kind, m["rms_master_slave_error"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", MODELS)
+def test_valve_mismatch_in_the_plant_keeps_the_certificate(model):
+    """Issue 15 for this family: the suite's runs with every true valve drawn over a servo valve's
+    tolerances (tests/test_plant_mismatch.py ``random_mismatch``: area, asymmetry, nonlinearity, lap,
+    the ISO 6358 law, leaks, sensor dynamics), 12 per model: g >= 0, no NaN (48 per model measured
+    worst g 0.63-1.64 J, docs/reliability.md)."""
+    from test_plant_mismatch import random_mismatch
+
+    rng = np.random.default_rng(sum(map(ord, model)) + 77)
+    u_max = 5.0e-6  # every tele model's valves
+    for k in range(12):
+        kind = KINDS[k % len(KINDS)]
+        mismatch = random_mismatch(rng, u_max)
+        wall = None
+        if kind == "wall":
+            wall = {"position": 0.05 + rng.uniform(0.001, 0.006), "stiffness": rng.uniform(1e5, 2e5),
+                    "damping": rng.uniform(0.0, 300.0)}
+        gains = {"rho": 1.0, **({"eta": ETA[model]} if model in ETA else {})}
+        sc = random_scenario(rng, model, kind, controller=gains, plant=mismatch, **({"wall": wall} if wall else {}))
+        m = simulate(sc, progress=False).metrics
+        assert m["nan_count"] == 0, (k, kind, mismatch)
+        assert m["passivity_certificate_min"] >= 0.0, (k, kind, m["passivity_certificate_min"], sc.as_toml())
