@@ -51,12 +51,35 @@ OVERRIDES = {
 }
 
 
+def _rig(model):
+    """The rig whose stroke and valve size the ranges use: the model itself, or a system model's
+    first actuator (the teleoperators' actuators share one cylinder and valve)."""
+    try:
+        model["cylinder"]
+        return model
+    except KeyError:
+        return model.rig(list(model.actuators)[0])
+
+
 def _resolve(value, model) -> float:
     if isinstance(value, str):
         factor, key = value.split()
-        table = {"stroke": model["cylinder"]["stroke"], "u_max": model["valve"]["u_max"]}
+        rig = _rig(model)
+        table = {"stroke": rig["cylinder"]["stroke"], "u_max": rig["valve"]["u_max"]}
         return float(factor) * table[key]
     return float(value)
+
+
+def element_unit(name: str, default: str) -> str:
+    """The unit of an element by its name: ``P1`` -> Pa, also with a side suffix (``P1_slave_1``,
+    ``x_master``, ``E_f_slave_2``: a system model's per-actuator elements)."""
+    parts = name.split("_")
+    for n in range(len(parts), 0, -1):
+        stem = "_".join(parts[:n])
+        for candidate in (stem, stem.rstrip("0123456789")):
+            if candidate in ELEMENT_UNITS:
+                return ELEMENT_UNITS[candidate]
+    return default
 
 
 def _range(function: str, name: str, unit: str, model) -> tuple[float, float]:
@@ -75,7 +98,7 @@ def sample(function: dict, model, n: int, rng: np.random.Generator) -> np.ndarra
         elements = port.get("elements") or ()
         names = elements or ([port["name"]] * size)
         for k, name in enumerate(names):
-            unit = ELEMENT_UNITS.get(name.rstrip("0123456789"), port["unit"]) if elements else port["unit"]
+            unit = element_unit(name, port["unit"]) if elements else port["unit"]
             lo, hi = _range(function["name"], name, unit, model)
             out[:, offset + k] = rng.uniform(lo, hi, size=n)
     return out

@@ -127,6 +127,12 @@ def inlined_steps():
         _INLINE.pop()
 
 
+def steps_inlined() -> bool:
+    """Whether the functions built now inline their shared steps (inside :func:`inlined_steps`);
+    other modules' never-inlined helpers (derive/teleoperator.py) follow it too."""
+    return _INLINE[-1]
+
+
 def halley_step(gamma: float) -> ca.Function:
     """One bracketed, safeguarded Halley step ``[delta, lo, hi, a, b, G, y1, y2] -> [delta, lo, hi]``.
 

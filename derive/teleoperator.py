@@ -53,7 +53,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from . import command, hpa
+from . import command, equilibrium, hpa
 from . import teleoperation as tele
 from .spec import FunctionSpec, Port
 
@@ -269,7 +269,7 @@ def _state_ok(ss, shared, port_states, prm):
 # actuator (derive/emit_c.py), instead of a copy per actuator (8.4 KB of Cortex-M4F text each;
 # issue 10's 32 KB for one master and four slaves). Actuators with the same design share them; the
 # first design of a model gets them, any other is inlined (a C call names its callee by its sizes).
-_SIDE_FUNCTIONS: dict[tuple, dict[str, ca.Function]] = {}
+_SIDE_FUNCTIONS: dict[tuple, dict[str, ca.Function]] = {}  # (design key, inlined) ->
 
 
 def _design_key(rig) -> tuple:
@@ -316,16 +316,17 @@ def _side_functions(d: hpa.Design, key: tuple) -> dict[str, ca.Function]:
     """``energy: [x, P1, P2] -> [W_act, Phi1, Phi2]`` (hpa._actuator_energy) and ``side: [x, P1, P2,
     Fad, Fad', xv', lambda, Phi1, Phi2, u_v, alpha, hold, tau_v/dt, avail, Fa xv'_mid] -> [``
     :func:`_stage2`, :func:`_bound` ``]`` for one design, cached by ``key``."""
-    if key in _SIDE_FUNCTIONS:
-        return _SIDE_FUNCTIONS[key]
-    opts = {"never_inline": True}
+    inline = equilibrium.steps_inlined()  # the benchmark's CasADi comparators inline them
+    if (key, inline) in _SIDE_FUNCTIONS:
+        return _SIDE_FUNCTIONS[key, inline]
+    opts = {} if inline else {"never_inline": True}
     v = ca.SX.sym("v", 3)
     energy = ca.Function("tele_actuator_energy", [v], [ca.vertcat(*hpa._actuator_energy(d, v[0], v[1], v[2]))], opts)
     v = ca.SX.sym("v", 15)
     stage2 = _stage2(d, *(v[k] for k in range(9)))
     bound = _bound(d, stage2[2], v[9], stage2[4], stage2[5], *(v[k] for k in range(10, 15)))
     side = ca.Function("tele_actuator_step", [v], [ca.vertcat(*stage2, *bound)], opts)
-    _SIDE_FUNCTIONS[key] = out = {"energy": energy, "side": side}
+    _SIDE_FUNCTIONS[key, inline] = out = {"energy": energy, "side": side}
     return out
 
 
