@@ -11,6 +11,7 @@ import sympy as sp
 
 from derive import hpa
 from derive import teleoperation as tele
+from trajectory import central_difference_error, rk4
 
 SLAVES = (1, 2, 3, 4)
 
@@ -209,23 +210,7 @@ def test_stage1_derivative_equals_a_finite_difference_along_the_design_model(N, 
 
     h, steps, stride = 5e-5, 800, 2  # FD spacing H = stride h = 1e-4 s
     y = np.concatenate([rng.uniform(-3e-3, 3e-3, N + 2), rng.uniform(-0.05, 0.05, N + 2)])
-    ys = [y]
-    for k in range(steps):
-        t = k * h
-        k1 = rhs(t, y)
-        k2 = rhs(t + h / 2, y + h / 2 * k1)
-        k3 = rhs(t + h / 2, y + h / 2 * k2)
-        k4 = rhs(t + h, y + h * k3)
-        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        ys.append(y)
-    Fad = np.array([evaluate(k * h, ys[k])[0] for k in range(steps + 1)])
-    H = stride * h
-    worst, scale = 0.0, 0.0
-    for k in range(2 * stride, steps - 2 * stride + 1, 20):
-        fd = (Fad[k - 2 * stride] - 8 * Fad[k - stride] + 8 * Fad[k + stride] - Fad[k + 2 * stride]) / (12 * H)
-        ours = evaluate(k * h, ys[k])[1]
-        worst = max(worst, float(np.max(np.abs(ours - fd))))
-        scale = max(scale, float(np.max(np.abs(ours))))
+    worst, scale, _, Fad = central_difference_error(evaluate, rk4(rhs, y, h, steps), h, stride, 20)
     assert np.all(np.isfinite(Fad))
     assert scale > 100.0  # the trajectory moves stage 1
     assert worst < 1e-7 * scale, (worst, scale)

@@ -18,6 +18,7 @@ from derive.modelfile import ModelError, load_model
 from runtime import load
 from runtime import simulate as sim
 from runtime.scenarios import load_scenario
+from trajectory import central_difference_error, rk4
 
 ROOT = Path(__file__).resolve().parent.parent
 PNEUMATIC_MODELS = ("tele_iso", "tele_adb")
@@ -199,24 +200,7 @@ def test_fad_dot_of_the_generated_c_is_the_finite_difference_along_the_design_mo
     h, steps, stride = 5e-5, 600, 2  # FD spacing H = stride h = 1e-4 s
     x0 = 0.05
     y = np.concatenate([x0 + rng.uniform(-2e-3, 2e-3, n + 1), rng.uniform(-0.05, 0.05, n + 1)])
-    ys = [y]
-    for k in range(steps):
-        t = k * h
-        k1 = rhs(t, y)
-        k2 = rhs(t + h / 2, y + h / 2 * k1)
-        k3 = rhs(t + h / 2, y + h / 2 * k2)
-        k4 = rhs(t + h, y + h * k3)
-        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        ys.append(y)
-    Fad = np.array([evaluate(k * h, ys[k])[0] for k in range(steps + 1)])
-    H = stride * h
-    worst, scale, checked = 0.0, 0.0, 0
-    for k in range(2 * stride, steps - 2 * stride + 1, 10):
-        fd = (Fad[k - 2 * stride] - 8 * Fad[k - stride] + 8 * Fad[k + stride] - Fad[k + 2 * stride]) / (12 * H)
-        ours = evaluate(k * h, ys[k])[1]
-        worst = max(worst, float(np.max(np.abs(ours - fd))))
-        scale = max(scale, float(np.max(np.abs(ours))))
-        checked += 1
+    worst, scale, checked, Fad = central_difference_error(evaluate, rk4(rhs, y, h, steps), h, stride, 10)
     assert checked >= 50 and np.all(np.isfinite(Fad))
     assert scale > 50.0  # the trajectory moves stage 1
     assert worst < 1e-9 * scale, (worst, scale)  # measured 1e-13 to 2e-11 of the scale
