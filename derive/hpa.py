@@ -286,14 +286,14 @@ def _curvature_power(cmd, u_valve, psi_plus, psi_minus, curvature, alpha, hold, 
     return total / dt
 
 
-def _closest_feasible(target, rhs, power, kinks, u_max):
+def _closest_feasible(target, rhs, power, kinks, u_max, breakpoints: bool = False):
     """Command in ``[-u_max, u_max]`` closest to ``target`` with ``power(cmd) <= rhs``, where ``power``
     is convex on each piece between ``kinks`` (where the mean and the end-of-step openings change sign).
 
     On each piece between the kinks the chord of ``power`` lies on or above it (convexity), so the
     chord's feasible set, found exactly, is a feasible subset (conservative inside a piece; the
     target as a fourth breakpoint made the adiabatic firmware 492 B too large for 16 KB).
-    Returns ``(cmd, feasible)``."""
+    Returns ``(cmd, feasible)``, and with ``breakpoints`` also the commands and powers it tried."""
     def clamp(v):
         return ca.fmin(ca.fmax(v, -u_max), u_max)
 
@@ -314,7 +314,20 @@ def _closest_feasible(target, rhs, power, kinks, u_max):
         better = dist < best_dist
         best = ca.if_else(better, point, best)
         best_dist = ca.if_else(better, dist, best_dist)
+    if breakpoints:
+        return best, best_dist < BIG, (points, values)
     return best, best_dist < BIG
+
+
+def _best_credit(points, values):
+    """``(cmd, power)`` of the breakpoint with the least predicted power (the most negative: the most
+    the valve returns to the tank; docs/theory.md, the flywheel bound item 5)."""
+    best_cmd, best_power = points[0], values[0]
+    for cmd, power in zip(points[1:], values[1:]):
+        better = power < best_power
+        best_cmd = ca.if_else(better, cmd, best_cmd)
+        best_power = ca.if_else(better, power, best_power)
+    return best_cmd, best_power
 
 
 def _measurement_ok(d: Design, m):
@@ -463,12 +476,14 @@ def _step(d: Design, s_raw, m_raw, prm):
     # dominates the prediction error for a light virtual inertia)
     xv_dot_mid = xv_dot + 0.5 * dt * (prm["rho"] * f - Fa) / prm["Mv"]
     cmd_1, feasible_1 = _closest_feasible(u_des, avail + Fa * xv_dot_mid, power, kinks, d.u_max)
-    cmd_0, feasible_0 = _closest_feasible(u_des, avail, power, kinks, d.u_max)
+    cmd_0, feasible_0, tried = _closest_feasible(u_des, avail, power, kinks, d.u_max, breakpoints=True)
     beta = ca.if_else(feasible_1, 1.0, 0.0)
-    # neither (tank below its reserve): close the valve, virtual decoupled. Not the command of
-    # least predicted power: that is a full opening, and the one-step prediction fails exactly
-    # where the reserve is gone (a small chamber against an end stop empties within the step)
-    u_cmd = ca.if_else(feasible_1, cmd_1, ca.if_else(feasible_0, cmd_0, 0.0))
+    # neither (tank below its reserve), virtual decoupled: the command the bound predicts to return
+    # the most energy to the tank, if it returns any (an exhaust: closing is not free, a closed
+    # chamber that a load compresses still drains the tank, docs/theory.md, the flywheel bound
+    # item 5); else close the valve. Never a command that draws energy with the reserve gone.
+    credit_cmd, credit_power = _best_credit(*tried)
+    u_cmd = ca.if_else(feasible_1, cmd_1, ca.if_else(feasible_0, cmd_0, ca.if_else(credit_power < 0, credit_cmd, 0.0)))
     limited = ca.logic_and(feasible_1, ca.fabs(cmd_1 - u_des) > 1e-15 * d.u_max)
     mean = (1 - alpha) * u_cmd + alpha * u_valve
     p_x = ca.if_else(mean >= 0, g1_plus, g1_minus) * mean - beta * Fa * xv_dot_mid

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: 9ca56454acc69e4253017a89a3abbcf260a7931bc0e4fe73dcebbe7d144d3634
+ * generator hash: 7f70cd2c436d7bb7ed53986cc1d6ccdc641c1f9ac5614af4aafbabd04f94439f
  * Arithmetic operations per function:
  *   plant_step                    41460
  *   plant_init                       73

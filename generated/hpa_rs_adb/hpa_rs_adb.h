@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     4fc43b991c9f86a269da7292f90abe5ea5f61129127654cf7b69a50a96780c25
- * generator hash: 9ca56454acc69e4253017a89a3abbcf260a7931bc0e4fe73dcebbe7d144d3634
+ * generator hash: 7f70cd2c436d7bb7ed53986cc1d6ccdc641c1f9ac5614af4aafbabd04f94439f
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                 435
- *   controller_step                2084
+ *   controller_step                2112
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ADB_H
@@ -292,10 +292,10 @@ int hpa_rs_adb_controller_init(const double *in, double *out);
 /* hpa_rs_adb_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2084 (add 529, mul 521, div 131, sqrt 8, transcendental 61, compare 500, select 334) */
+ *   operations: 2112 (add 536, mul 521, div 131, sqrt 8, transcendental 61, compare 507, select 348) */
 #define HPA_RS_ADB_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ADB_CONTROLLER_STEP_N_OUT 35
-#define HPA_RS_ADB_CONTROLLER_STEP_N_WORK 167  /* scalar temporaries on the stack */
+#define HPA_RS_ADB_CONTROLLER_STEP_N_WORK 168  /* scalar temporaries on the stack */
 #define HPA_RS_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_RS_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_RS_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1

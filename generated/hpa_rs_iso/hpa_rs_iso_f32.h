@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     f39c803f5c744aba5b71210aa9989a039ca4678bd999a70d938733a215b8a5b9
- * generator hash: 9ca56454acc69e4253017a89a3abbcf260a7931bc0e4fe73dcebbe7d144d3634
+ * generator hash: 7f70cd2c436d7bb7ed53986cc1d6ccdc641c1f9ac5614af4aafbabd04f94439f
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 141
- *   controller_step                1469
+ *   controller_step                1497
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ISO_F32_H
@@ -292,10 +292,10 @@ int hpa_rs_iso_f32_controller_init(const float *in, float *out);
 /* hpa_rs_iso_f32_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1469 (add 398, mul 279, div 71, sqrt 6, transcendental 17, compare 412, select 286) */
+ *   operations: 1497 (add 405, mul 279, div 71, sqrt 6, transcendental 17, compare 419, select 300) */
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_RS_ISO_F32_CONTROLLER_STEP_N_WORK 147  /* scalar temporaries on the stack */
+#define HPA_RS_ISO_F32_CONTROLLER_STEP_N_WORK 148  /* scalar temporaries on the stack */
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1
