@@ -24,7 +24,8 @@ on the supply paths (§6.2).
 **Passivity** (§6.3, with the corrections in docs/theory.md "Notes on the spec: the flywheel
 bound"): a flywheel ``E_f`` with the measured, telescoping update; a bound on the energy the valve
 commits for a command (the step plus the lag's tail, against the exact mid-step virtual exchange),
-first with ``beta = 1``, then ``beta = 0``, else the valve closes; and anti-windup of the virtual
+first with ``beta = 1``, then ``beta = 0``, else the exhaust that returns the most energy to the
+tank, if one does, or the valve closes; and anti-windup of the virtual
 state (the spec's pull plus a hard limit on its lead). Energy the tank drops at ``E_max`` and
 virtual kinetic energy removed by anti-windup are reported as ``discarded``; the virtual port's
 supply ``rho f (xv_{k+1} - xv_k)`` as ``virtual_work``. tests/test_passivity.py proves ``g >= 0``
@@ -131,8 +132,8 @@ DIAGNOSTIC_INFO = {"Fad": ("N", "actuator"), "Fad_dot": ("N/s", "actuator"), "Fa
 # what a scenario's [controller] may set: (low, high, low_open, high_open, doc). Stricter than the
 # clamps above: these are the settings a user is offered; dt is always 1/run.control_rate.
 SCENARIO_GAINS = {
-    "rho": (0.0, 10.0, False, False, "power amplification ratio (the seed's rigs use 2-5; 100 broke the "
-            "certificate)"),
+    "rho": (0.0, 8.0, False, False, "power amplification ratio (the seed's rigs use 2-5; 100 broke the "
+            "certificate, and 10 with a 2 kN/m person and 500 Pa pressure resolution on hpa_vertical)"),
     "Mv": (0.2, 100.0, False, False, "virtual inertia (below 0.3 kg the loop limit-cycles, THEORY §6.4; 0.1 kg "
            "gave g < 0)"),
     "KE": (0.0, 1e5, False, False, "shape-velocity gain"),
@@ -149,7 +150,9 @@ SCENARIO_GAINS = {
               "outside what these gains are validated for)"),
     "tau_aw": (0.0, 100.0, True, False, "anti-windup time constant"),
     "aw_gap": (0.0, 1.0, True, False, "anti-windup: largest lead of xv over x while the valve saturates"),
-    "aw_speed": (0.0, 100.0, True, False, "anti-windup: largest lead of xv' over x' while the valve saturates"),
+    "aw_speed": (0.0, 0.5, True, False, "anti-windup: largest lead of xv' over x' while the valve saturates, "
+                 "at most 0.5 m/s (a hard limit, THEORY §6.3; 1-100 m/s lifted it, and rho = 10 against a "
+                 "wall on hpa_vertical gave g = -0.29 J)"),
     "flow_margin": (0.0, 0.3, False, False, "how much more air power than its design flow the true valve may "
                     "commit, per path, in the bound's prediction; a larger margin closes the valve sooner, and closing "
                     "is not free (0.4-0.9 with a 1 m/s start on hpa_vertical gave g < 0)"),

@@ -193,7 +193,7 @@ def test_kill_and_resume(tmp_path, capsys):
 
 @pytest.mark.parametrize("body, expect", [
     ("[controller]\nrhoo = 1.0", "unknown key controller.rhoo; allowed keys in [controller]: E_f0, E_max"),
-    ("[controller]\nrho = { uniform = [0.0, 200.0] }", "controller.rho.uniform[1] = 200.0: allowed range [0, 10]"),
+    ("[controller]\nrho = { uniform = [0.0, 200.0] }", "controller.rho.uniform[1] = 200.0: allowed range [0, 8]"),
     ("[controller]\nrho = { uniform = [1.0, 2.0], choice = [1.0] }",
      "controller.rho = {'uniform': [1.0, 2.0], 'choice': [1.0]}: allowed: a table with exactly one of"),
     ("[controller]\nKE = { log_uniform = [0.0, 10.0] }", "controller.KE.log_uniform[0] = 0.0: allowed range (0, inf)"),

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     ccc66fc322b149d46192091005d2074ab3e1db5cdb10ca5d785e4dd716d46381
- * generator hash: 7f70cd2c436d7bb7ed53986cc1d6ccdc641c1f9ac5614af4aafbabd04f94439f
+ * generator hash: 538c2e9332550fd0050fb820fc983a69eb96584d8e36fb79f47e3967b3f98727
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68

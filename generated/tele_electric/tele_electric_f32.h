@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_electric.toml; edit that file or derive/ and run `make generate`.
  * model hash:     b7a6ba64b9b149198ade6b8ef25a6d9e6e93866b3e0d457a4c0d49a2e7f79b9a
- * generator hash: 7f70cd2c436d7bb7ed53986cc1d6ccdc641c1f9ac5614af4aafbabd04f94439f
+ * generator hash: 538c2e9332550fd0050fb820fc983a69eb96584d8e36fb79f47e3967b3f98727
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134

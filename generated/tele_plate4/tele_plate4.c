@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_plate4.toml; edit that file or derive/ and run `make generate`.
  * model hash:     aa955e07a77d18fd0b19dcb4f8cd9b7af95e59e3c255f3590e88443d3f8b4dd0
- * generator hash: 7f70cd2c436d7bb7ed53986cc1d6ccdc641c1f9ac5614af4aafbabd04f94439f
+ * generator hash: 538c2e9332550fd0050fb820fc983a69eb96584d8e36fb79f47e3967b3f98727
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
