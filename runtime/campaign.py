@@ -237,11 +237,15 @@ def _distribution(where: str, key: str, spec: dict, f: Field | None, kinds_allow
     return Distribution(key, kind, values, weights, p, tuple(kinds))
 
 
-def load_campaign(path: str | Path, model: str | None = None, generated_dir: Path = GENERATED_DIR) -> Campaign:
+def load_campaign(path: str | Path, model: str | None = None, generated_dir: Path = GENERATED_DIR,
+                  flavour: str | None = None) -> Campaign:
     """Read and validate a campaign spec; ``model`` replaces the spec's (a family spec on another
-    model of the family). Raises :class:`CampaignError` with one message."""
+    model of the family), ``flavour`` its controller build (part of the spec's hash, so a table of
+    the other build is never resumed). Raises :class:`CampaignError` with one message."""
     where = str(path)
     raw = read_toml(path, error=CampaignError)
+    if flavour is not None and isinstance(raw, dict) and flavour != raw.get("flavour", "double"):
+        raw = {**raw, "flavour": flavour}
     return campaign_from_dict(raw, where, model, generated_dir)
 
 
@@ -732,7 +736,8 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, scheduler: s
     ``scheduler``: None for a LocalCluster of ``workers`` single-threaded processes, ``"none"`` to
     run in this process, else the address of a running Dask scheduler."""
     n = runs or campaign.runs
-    out = Path(out) if out else PROJECT_ROOT / "out" / "campaigns" / campaign.name
+    suffix = "" if campaign.flavour == "double" else f"_{campaign.flavour}"  # the builds' tables apart
+    out = Path(out) if out else PROJECT_ROOT / "out" / "campaigns" / (campaign.name + suffix)
     _check_folder(out, campaign, fresh)
     existing = read_table(out)
     done = set(existing.column("index").to_pylist()) if existing is not None else set()

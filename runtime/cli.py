@@ -281,7 +281,7 @@ def _cmd_campaign(args) -> int:
     from .campaign import CampaignError, load_campaign, run_campaign
 
     try:
-        campaign = load_campaign(args.spec, model=args.model)
+        campaign = load_campaign(args.spec, model=args.model, flavour=args.flavour)
         summary = run_campaign(campaign, args.out, scheduler=args.scheduler, runs=args.runs, workers=args.workers,
                                chunk=args.chunk, batch=args.batch, fresh=args.fresh, make_figures=args.figures,
                                progress=args.progress)
@@ -385,6 +385,9 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--out", metavar="DIR", help="output folder (default out/campaigns/SPEC)")
     cp.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes, 1 thread each (default 2)")
     cp.add_argument("--model", help="run the spec on this model instead of the spec's (same family)")
+    cp.add_argument("--flavour", choices=("double", "float32"),
+                    help="controller build instead of the spec's: float32 is the firmware's code (its table "
+                         "goes to out/campaigns/SPEC_float32)")
     cp.add_argument("--chunk", type=int, metavar="K", help="runs per Dask task (default: automatic)")
     cp.add_argument("--batch", type=int, default=100, metavar="K", help="rows per Parquet part (default 100)")
     cp.add_argument("--fresh", action="store_true", help="discard the runs already in DIR instead of resuming")

@@ -315,3 +315,17 @@ def test_a_float32_campaign_runs_the_firmware_controller(reference, tmp_path, ca
     for a, b in zip(single, double):  # the same scenarios, another controller build
         assert a["sample.controller.rho"] == b["sample.controller.rho"] and a["seed"] == b["seed"]
         assert a["rms_force_error"] != b["rms_force_error"]
+
+
+def test_the_flavour_switch_runs_the_firmware_controller_in_its_own_table(reference, tmp_path, capsys):
+    """``--flavour float32`` on a double spec: the float32 build, a spec hash of its own (a double
+    table in the same folder is refused, not resumed)."""
+    spec, ref = reference
+    out = tmp_path / "out"
+    s = _campaign(capsys, spec, "--scheduler", "none", "--runs", 2, "--out", out, "--no-figures", "--no-progress",
+                  "--flavour", "float32")
+    assert s["flavour"] == "float32" and s["runs"] == 2 and s["errors"] == 0
+    from runtime.campaign import load_campaign
+
+    assert load_campaign(spec).spec_hash != load_campaign(spec, flavour="float32").spec_hash
+    assert load_campaign(spec, flavour="double").spec_hash == load_campaign(spec).spec_hash
