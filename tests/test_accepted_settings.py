@@ -11,6 +11,10 @@ certificate is now either kept at ``g >= 0`` or rejected by validation with a me
 | a 1e4 N load release                                 | rejected: beyond half the actuator's weaker push    |
 | E_f0 = 0, E_f0 < E_min                               | rejected: controller.E_f0 in [E_min, E_max]         |
 | the edges of those ranges                            | kept: g >= 0                                        |
+| a start chamber 1 cannot balance (was -7.7 J)        | rejected when the run starts, with the pressure     |
+|                                                      |   it would need                                     |
+| a fast compression of a closed chamber, isothermal   | kept: the bound exhausts instead of closing         |
+|   design (was -10.3 J)                               |   (tests/test_isothermal_design_limit.py)           |
 """
 import pytest
 
