@@ -280,20 +280,43 @@ def generate(names: list[str] | None = None, outroot: Path = GENERATED_DIR, forc
     return done
 
 
-def check(names: list[str] | None = None, outroot: Path = GENERATED_DIR, log=sys.stderr) -> list[str]:
-    """Regenerate in memory; return the committed files that differ (empty if none)."""
+def _check_one(path: Path, outroot: Path) -> tuple[str, list[str]]:
+    """One model regenerated in memory: its name and the committed files that differ."""
+    model = load_model(path)
+    fresh = render(model)
+    committed = Path(outroot) / model.name
+    have = {p.name for p in committed.glob("*")} if committed.exists() else set()
     differ = []
-    for model in [load_model(p) for p in model_paths(names)]:
-        fresh = render(model)
-        committed = Path(outroot) / model.name
-        have = {p.name for p in committed.glob("*")} if committed.exists() else set()
-        for name in sorted(set(fresh) | have):
-            path = committed / name
-            if name not in fresh:
-                differ.append(f"{path} (not produced by the generator)")
-            elif not path.exists():
-                differ.append(f"{path} (missing)")
-            elif path.read_bytes() != fresh[name]:
-                differ.append(f"{path} (differs)")
-        print(f"pneupass: checked {model.name}", file=log)
+    for name in sorted(set(fresh) | have):
+        target = committed / name
+        if name not in fresh:
+            differ.append(f"{target} (not produced by the generator)")
+        elif not target.exists():
+            differ.append(f"{target} (missing)")
+        elif target.read_bytes() != fresh[name]:
+            differ.append(f"{target} (differs)")
+    return model.name, differ
+
+
+def check(names: list[str] | None = None, outroot: Path = GENERATED_DIR, log=sys.stderr,
+          jobs: int | None = None) -> list[str]:
+    """Regenerate in memory; return the committed files that differ (empty if none).
+
+    Models are rendered in ``jobs`` processes (default: one per core), as each is independent;
+    every model file is validated first, so a bad one fails before any rendering."""
+    paths = model_paths(names)
+    for p in paths:
+        load_model(p)
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(paths)))
+    if jobs == 1:
+        results = [_check_one(p, outroot) for p in paths]
+    else:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(jobs) as pool:
+            results = list(pool.map(_check_one, paths, [outroot] * len(paths)))
+    differ = []
+    for name, files in results:
+        differ += files
+        print(f"pneupass: checked {name}", file=log)
     return differ
