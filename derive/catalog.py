@@ -14,14 +14,14 @@ from __future__ import annotations
 
 import json
 
-from . import (actuator, chamber, command, coupled_plant, energy, hpa, metering, plant, reservoir_plant,
-               teleoperator, valve)
+from . import (actuator, chamber, command, coupled_plant, crawler_plant, energy, hpa, leg, metering, plant,
+               reservoir_plant, teleoperator, valve)
 
 ACTUATOR_MODULES = (valve, command, actuator, chamber, energy)
 FAMILY_MODULES = {"amplifier": (hpa, plant), "teleoperation": (teleoperator, coupled_plant),
-                  "metering": (metering, reservoir_plant)}
+                  "metering": (metering, reservoir_plant), "leg": (leg, crawler_plant)}
 PHYSICS_MODULES = ACTUATOR_MODULES + (hpa, plant, teleoperator, coupled_plant, metering,
-                                      reservoir_plant)  # every module the catalog emits from
+                                      reservoir_plant, leg, crawler_plant)  # every module the catalog emits from
 
 
 def actuator_kinds(model) -> dict[str, list[str]]:

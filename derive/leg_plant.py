@@ -1,6 +1,6 @@
 """Truth plant of the crawler leg: 3-DOF linkage, cylinders, ground contact, payload [THEORY §3.3, §8; R].
 
-What the leg controllers (issue 14 item 2) will be tested against; never their design model.
+What the leg controller (derive/leg.py) is tested against; never its design model.
 
 **Cylinders, by import of the amplifier's plant** (derive/plant.py, unchanged). Each cylinder is the
 §3.3 single-DOF rig of its actuator with a **unit load mass, no person, no wall and no gravity**:
@@ -59,7 +59,7 @@ principle; with 50 us sub-steps a landing with the valves driven hard stays fini
 0.5 mm/s (docs/theory.md, "Crawler leg", note 9). Defaults ``k_g = 1e5 N/m``, ``b_g = 300 N s/m``,
 ``v_slip = 10 mm/s``; the default ground ``z_g = -1 m`` is out of reach (no contact).
 
-Not emitted: nothing in derive/catalog.py imports this module (issue 14 item 2 will).
+The family's plant (derive/crawler_plant.py) adds the PHANToM master to this model in the same RK4 step.
 """
 from __future__ import annotations
 

@@ -46,8 +46,9 @@ route's to 1e-11; the energy of the unforced linkage is conserved by the truth p
 1 ms); ``g`` is the gradient of ``V`` (finite differences); foot and ``g`` at ``q = 0`` match a
 planar hand calculation.
 
-Not emitted: nothing in derive/catalog.py imports this module (issue 14 item 2, the ``leg`` family,
-will).
+The ``leg`` family's controller (derive/leg.py) and truth plant (derive/leg_plant.py,
+derive/crawler_plant.py) use these laws inside their own functions; the functions below are emitted
+on their own by tests/test_leg_emit.py.
 """
 from __future__ import annotations
 
@@ -263,7 +264,7 @@ def adjugate_solve(M, b):
 def functions(model, prefix: str = "leg") -> list:
     """The linkage's functions as FunctionSpecs for the emit path (derive/emit_c.py); ``M, C, g`` and the
     foot from their sympy expressions (the C is compared with them), the forward dynamics by
-    :func:`cholesky_solve`. Not in the catalog yet (issue 14 item 2)."""
+    :func:`cholesky_solve`. The catalog does not emit them as functions of their own."""
     from .spec import FunctionSpec, Port
 
     dyn = derive(links_from_model(model["mechanism"]))

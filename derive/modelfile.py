@@ -46,7 +46,7 @@ def _pos(key: str, unit: str, doc: str, high: float | None = None, **kw) -> Fiel
 
 
 FAMILIES = ("amplifier", "teleoperation", "leg", "metering")
-BUILT_FAMILIES = ("amplifier", "teleoperation", "metering")  # families whose controller and plant derive/ emits today
+BUILT_FAMILIES = ("amplifier", "teleoperation", "metering", "leg")  # families whose controller and plant derive/ emits today
 STANDARD_GRAVITY = 9.80665
 
 # section -> fields of the plain tables
@@ -492,6 +492,27 @@ def _cross_checks(d: dict[str, Any], where: str, stem: str) -> None:
     _check_family(d, where)
 
 
+def _check_leg(d: dict[str, Any], where: str) -> None:
+    """The leg family (derive/leg.py): a serial linkage, one 5/3 cylinder on each joint, an electric master."""
+    if d.get("mechanism", {}).get("kind") != "serial":
+        _fail(where, "mechanism", d.get("mechanism"), "the leg family needs a [mechanism] with kind = 'serial'")
+    links = d["mechanism"]["links"]
+    if len(links) != 3:
+        _fail(where, "mechanism.links", len(links), "the leg family drives exactly 3 joints (hip yaw, thigh, knee)")
+    joints = []
+    for name, a in d["actuators"].items():
+        if a["mount"]["kind"] != "joint":
+            _fail(where, f"actuators.{name}.mount.kind", a["mount"]["kind"], "allowed: 'joint' with the leg family")
+        if a["valve"]["kind"] != "5/3":
+            _fail(where, f"actuators.{name}.valve.kind", a["valve"]["kind"], "allowed: '5/3' with the leg family")
+        joints.append(int(a["mount"]["joint"]))
+    if sorted(joints) != [1, 2, 3]:
+        _fail(where, "actuators.*.mount.joint", sorted(joints), "the leg family needs one cylinder on each of joints "
+              "1, 2, 3")
+    if d["master"]["kind"] != "electric":
+        _fail(where, "master.kind", d["master"]["kind"], "allowed: 'electric' with the leg family (the PHANToM)")
+
+
 def _check_family(d: dict[str, Any], where: str) -> None:
     """The combinations the built controller families can derive; anything else is named."""
     family = d["model"]["family"]
@@ -502,6 +523,8 @@ def _check_family(d: dict[str, Any], where: str) -> None:
         _check_teleoperation(d, where)
     if family == "metering":
         _check_metering(d, where)
+    if family == "leg":
+        _check_leg(d, where)
     if family == "amplifier":
         acts = d["actuators"]
         if len(acts) != 1:

@@ -22,7 +22,7 @@ isotropic, ``M_p = mass I_3``). Its Coriolis matrix is the Christoffel one of ``
   tests/test_phantom.py.
 
 Master to leg is joint to joint (THEORY §8: the PHANToM and the leg share the yaw-pitch-pitch
-structure); that map belongs to the leg family (issue 14 item 2), not here.
+structure); that map belongs to the leg family (derive/leg.py ``MASTER_HOME``), not here.
 """
 from __future__ import annotations
 

@@ -96,6 +96,9 @@ BUDGETS = {
 FAMILY_BUDGETS = {
     "teleoperation": {"firmware_text_bytes": 32 * 1024, "stack_bytes": 1536,
                       "controller_step_instructions": {"isothermal": 20000, "adiabatic": 20000}},
+    # issue 14: 18 % of a 1 kHz period at 168 MHz, 48 KB; three ports' values live across the helpers' calls
+    "leg": {"firmware_text_bytes": 48 * 1024, "stack_bytes": 2048,
+            "controller_step_instructions": {"isothermal": 30000, "adiabatic": 30000}},
 }
 CONTROLLER = "controller_step"
 # What a controller firmware calls from the generated object: with --gc-sections (and the

@@ -79,6 +79,8 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         _f("frequency", "Hz", "frequency of the intent (a person's voluntary motion stays below about 5 Hz)", 0.0, 10.0),
         _f("offset", "m", "centre of the intent (inside the port's range unless initial.position is given)",
            -1.0, 1.0),
+        _f("phase", "deg", "phase of the sine: x_h(t) = offset + amplitude sin(2 pi frequency t + phase); default 0",
+           -360.0, 360.0),
     ),
     "wall": (  # environment.<port>.wall
         _f("position", "m", "wall position x_w; it blocks motion towards +x beyond it (inside the port's range, "
@@ -104,14 +106,21 @@ SCHEMA: dict[str, tuple[Field, ...]] = {
         _f("position_noise", "m", "standard deviation of the position sensors' noise", 0.0, 5e-4),
         _f("position_quantum", "m", "position sensors' resolution (0: none; an encoder's is 1-10 um)", 0.0, 1e-4),
         _f("velocity_noise", "m/s", "standard deviation of the velocity measurements' noise", 0.0, 0.05),
+        _f("angle_noise", "rad", "standard deviation of the joint angle sensors' noise (a joint's encoder)", 0.0, 5e-3),
+        _f("angle_quantum", "rad", "joint angle sensors' resolution (0: none; a 10,000-line encoder's is 1.57e-4)",
+           0.0, 1e-3),
+        _f("angular_velocity_noise", "rad/s", "standard deviation of the joint velocity measurements' noise", 0.0, 0.5),
+        _f("torque_noise", "N m", "standard deviation of the joint torque sensors' noise", 0.0, 5.0),
+        _f("torque_quantum", "N m", "joint torque sensors' resolution (0: none)", 0.0, 1.0),
     ),
 }
 ENVIRONMENT_PARTS = ("wall", "release")
 # a measurement's unit -> the sensor keys that act on it
-SENSOR_OF_UNIT = {"Pa": "pressure", "N": "force", "m": "position", "m/s": "velocity"}
+SENSOR_OF_UNIT = {"Pa": "pressure", "N": "force", "m": "position", "m/s": "velocity", "rad": "angle",
+                  "rad/s": "angular_velocity", "N m": "torque"}
 TOP_LEVEL = (Field("model", str, "", "generated model to run (models/<model>.toml, generated/<model>/)"),
              Field("description", str, "", "one line saying what the scenario shows (optional)"))
-SECTIONS = ("run", "human", "environment", "initial", "controller", "plant")
+SECTIONS = ("run", "human", "humans", "environment", "initial", "controller", "plant")
 LEGACY_SECTIONS = {"wall": "wall", "load_release": "release"}
 
 
@@ -161,6 +170,11 @@ class Scenario:
         return self.data["human"]["intent"]
 
     @property
+    def persons(self) -> dict[str, dict[str, Any]]:
+        """Port -> its person: ``[human]`` at its port, then each ``[humans.<port>]``."""
+        return {self.human_port: self.human, **self.data.get("humans", {})}
+
+    @property
     def environment(self) -> dict[str, dict[str, Any]]:
         return self.data.get("environment", {})
 
@@ -187,9 +201,10 @@ class Scenario:
     def plant(self) -> dict[str, float]:
         return self.data.get("plant", {})
 
-    def intent_position(self, t: np.ndarray | float) -> np.ndarray | float:
-        i = self.intent
-        return i["offset"] + i["amplitude"] * np.sin(2 * math.pi * i["frequency"] * np.asarray(t))
+    def intent_position(self, t: np.ndarray | float, intent: dict[str, Any] | None = None) -> np.ndarray | float:
+        i = self.intent if intent is None else intent
+        phase = math.radians(i.get("phase", 0.0))
+        return i["offset"] + i["amplitude"] * np.sin(2 * math.pi * i["frequency"] * np.asarray(t) + phase)
 
     def initial(self) -> dict[str, float]:
         """``plant_init`` inputs by name: the given ``[initial]`` keys, else the manifest's defaults."""
@@ -204,9 +219,10 @@ class Scenario:
         """plant_step parameters this scenario sets (by element name); ``dt`` is set by the runtime."""
         targets = {s["key"]: s["target"] for s in self.system["plant_keys"]}
         out = {targets[k]: v for k, v in self.plant.items() if k in targets}
-        human = self.system["ports"][self.human_port]["human"]
-        out[human["stiffness"]] = self.human["stiffness"]
-        out[human["damping"]] = self.human["damping"]
+        for port, person in self.persons.items():
+            human = self.system["ports"][port]["human"]
+            out[human["stiffness"]] = person["stiffness"]
+            out[human["damping"]] = person["damping"]
         for port, env in self.environment.items():
             wall = env.get("wall")
             if wall:
@@ -216,8 +232,9 @@ class Scenario:
 
     def env_columns(self, t: np.ndarray) -> dict[str, np.ndarray]:
         """``plant_step`` env elements over the control steps: the intent, released loads."""
-        human = self.system["ports"][self.human_port]["human"]
-        out = {human["intent"]: np.asarray(self.intent_position(t), dtype=float)}
+        out = {self.system["ports"][port]["human"]["intent"]: np.asarray(self.intent_position(t, person["intent"]),
+                                                                           dtype=float)
+               for port, person in self.persons.items()}
         for port, env in self.environment.items():
             release = env.get("release")
             if release:
@@ -253,6 +270,9 @@ class Scenario:
             if section == "environment":
                 for port, env in t.items():
                     table(f"environment.{port}", env)
+            elif section == "humans":
+                for port, person in t.items():
+                    table(f"humans.{port}", {k: v for k, v in person.items() if k != "port"})
             else:
                 table(section, t)
         return "\n".join(lines) + "\n"
@@ -362,7 +382,26 @@ def scenario_from_dict(raw: dict[str, Any], where: str, generated_dir: Path = GE
         raise ScenarioError(f"{where}: human.intent is missing (an inline table "
                             "{kind = \"sine\", amplitude, frequency, offset})")
     data["human"]["intent"] = check_table(raw["human"]["intent"], SCHEMA["intent"], "human.intent", where,
-                                          error=ScenarioError)
+                                          ("phase",), error=ScenarioError)
+    if "humans" in raw:
+        if not isinstance(raw["humans"], dict):
+            _fail(where, "humans", raw["humans"], "allowed: tables [humans.<port>] with stiffness, damping, intent")
+        data["humans"] = {}
+        for port, table in raw["humans"].items():
+            if port not in ports or "human" not in ports[port] or port == data["human"]["port"]:
+                _fail(where, f"humans.{port}", table, "allowed: a port a person can act at, other than human.port: "
+                      + ", ".join(repr(p) for p, d in ports.items() if "human" in d and p != data["human"]["port"]))
+            person = check_table(table, SCHEMA["human"], f"humans.{port}", where, ("port",),
+                                 also_allowed=("intent",), error=ScenarioError)
+            if "port" in person:
+                _fail(where, f"humans.{port}.port", person["port"], "allowed: nothing (the table's name is the port)")
+            if "intent" not in table:
+                raise ScenarioError(f"{where}: humans.{port}.intent is missing (an inline table "
+                                    "{kind = \"sine\", amplitude, frequency, offset})")
+            person["intent"] = check_table(table["intent"], SCHEMA["intent"], f"humans.{port}.intent", where,
+                                           ("phase",), error=ScenarioError)
+            person["port"] = port
+            data["humans"][port] = person
     if "environment" in raw:
         env = raw["environment"]
         if not isinstance(env, dict):
@@ -377,6 +416,10 @@ def scenario_from_dict(raw: dict[str, Any], where: str, generated_dir: Path = GE
             if extra:
                 raise ScenarioError(f"{where}: unknown key environment.{port}.{extra[0]}; allowed: "
                                     + ", ".join(ENVIRONMENT_PARTS))
+            for part in ENVIRONMENT_PARTS:
+                if part in table and ports[port]["environment"].get(part, True) is None:
+                    _fail(where, f"environment.{port}.{part}", table[part], f"allowed: no {part} at this port (a joint; "
+                          "the leg's environment is the ground and the payload, [plant] keys)")
             data["environment"][port] = {
                 part: check_table(table[part], SCHEMA[part], f"environment.{port}.{part}", where, error=ScenarioError)
                 for part in ENVIRONMENT_PARTS if part in table}
@@ -481,16 +524,21 @@ def _cross_checks(d: dict, where: str, manifest: dict) -> None:
                   f"allowed range [0, {(push - spring) / speed:.4g}] N s/m with initial.velocity = "
                   f"{speed:g} m/s: the person would push with up to {spring + d['human']['damping'] * speed:.4g} N "
                   f"at the start, more than the {push:.4g} N the actuator pushes on its weaker side")
-    lo, hi = port["range"]
-    offset = d["human"]["intent"]["offset"]
-    if not lo <= offset <= hi:
-        _fail(where, "human.intent.offset", offset, f"allowed range [{lo:g}, {hi:g}] m: the port's range (the start "
-              "position unless initial.position is given)")
-    amplitude = d["human"]["intent"]["amplitude"]
-    if offset - amplitude < lo - 1e-12 or offset + amplitude > hi + 1e-12:
-        _fail(where, "human.intent.amplitude", amplitude, f"allowed range [0, {min(offset - lo, hi - offset):.4g}] m "
-              f"with offset {offset:g} m: the intent stays inside the port's range [{lo:g}, {hi:g}] m (an intent "
-              "beyond it slams the end stops, faster than the 1 kHz samples resolve)")
+    persons = {"human": d["human"], **{f"humans.{p}": h for p, h in d.get("humans", {}).items()}}
+    for label, person in persons.items():
+        port = manifest["system"]["ports"][person["port"]]
+        unit = port.get("unit", "m")
+        lo, hi = port["range"]
+        offset = person["intent"]["offset"]
+        if not lo <= offset <= hi:
+            _fail(where, f"{label}.intent.offset", offset, f"allowed range [{lo:g}, {hi:g}] {unit}: the port's range "
+                  "(the start position unless initial.position is given)")
+        amplitude = person["intent"]["amplitude"]
+        if offset - amplitude < lo - 1e-12 or offset + amplitude > hi + 1e-12:
+            _fail(where, f"{label}.intent.amplitude", amplitude, f"allowed range [0, "
+                  f"{min(offset - lo, hi - offset):.4g}] {unit} with offset {offset:g} {unit}: the intent stays inside "
+                  f"the port's range [{lo:g}, {hi:g}] {unit} (an intent beyond it slams the end stops, faster than the "
+                  "1 kHz samples resolve)")
 
 
 def built_in_substeps(manifest: dict) -> int:
@@ -552,7 +600,11 @@ def schema_markdown(manifest: dict | None = None) -> str:
     add("run", SCHEMA["run"][3:])
     add("human", SCHEMA["human"][:1])
     add("human", SCHEMA["human"][1:], optional=False)
-    add("human.intent", SCHEMA["intent"], optional=False)
+    add("human.intent", SCHEMA["intent"][:4], optional=False)
+    add("human.intent", SCHEMA["intent"][4:])
+    rows.append("| `humans.<port>` | - | table | another person, at another port (a joint of a multi-joint "
+                "machine): `stiffness`, `damping` and `intent` as in `[human]`; units per the port (rad, N m/rad at "
+                "a joint) (optional) |")
     add("environment.<port>.wall", SCHEMA["wall"])
     add("environment.<port>.release", SCHEMA["release"])
     add("initial", manifest_fields(system["initial_keys"]))

@@ -500,6 +500,8 @@ def compute_metrics(log: np.ndarray, scenario: Scenario, controller, wall: float
     m["steps"] = int(len(log))
     m["wall_seconds"] = float(wall)
     m["realtime_factor"] = float(simulated / wall) if wall > 0 else None
+    if "leg" in system:
+        m.update(leg_metrics(log, scenario, gains))
     if "diag_status" in names:
         status = log["diag_status"].astype(np.int64)
         bits = sorted(system.get("status_bits", {}).values()) or [1 << b for b in range(16)]
@@ -509,6 +511,151 @@ def compute_metrics(log: np.ndarray, scenario: Scenario, controller, wall: float
     m["flavour"] = getattr(controller, "flavour", "python")
     m["duration"] = float(simulated)
     return m
+
+
+LEG_METRIC_KEYS = ("rms_joint_errors", "rms_joint_error", "coordination_per_contact_force", "contact_force_rms",
+                   "contact_steps", "amplification_ratio", "amplification_ratio_holding", "rho",
+                   "stance_travel_ratio")
+
+
+def leg_metrics(log: np.ndarray, scenario: Scenario, gains: dict) -> dict[str, Any]:
+    """A multi-joint leg's figures (the manifest's ``system.leg``, THEORY §8):
+
+    - ``rms_joint_errors`` (per joint, rad): RMS of the master mapped onto the leg minus the leg;
+      ``rms_joint_error`` the worst;
+    - with ground contact: ``coordination_per_contact_force`` (per joint, rad/N): the RMS co-ordination
+      error over the contact samples over the RMS contact force at the foot on them; and
+      ``stance_travel_ratio``: the foot's horizontal travel while it touches over the master's
+      commanded travel (the leg's foot at the master's joints) on the same samples;
+    - with a person's torque and a payload: ``amplification_ratio``, the payload's gravity torque over
+      the person's torque on the sensed joint with the largest person's torque (least squares through the
+      origin over the samples where that torque is above a fifth of its largest), and
+      ``amplification_ratio_holding`` on the last fifth of the run; ``rho`` the gain it is judged against."""
+    leg = scenario.system["leg"]
+    out: dict[str, Any] = {}
+    errors = {j["name"]: float(np.sqrt(np.mean((log[j["master"]] - log[j["leg"]]) ** 2))) for j in leg["joints"]}
+    out["rms_joint_errors"] = errors
+    out["rms_joint_error"] = max(errors.values()) if errors else None
+    contact = log[leg["contact"]] > 0.5
+    out["contact_steps"] = int(np.count_nonzero(contact))
+    if np.count_nonzero(contact) >= 10:
+        force = np.sqrt(sum(log[c] ** 2 for c in leg["contact_force"]))
+        f_rms = float(np.sqrt(np.mean(force[contact] ** 2)))
+        out["contact_force_rms"] = f_rms
+        out["coordination_per_contact_force"] = {
+            j["name"]: (float(np.sqrt(np.mean((log[j["master"]] - log[j["leg"]])[contact] ** 2))) / f_rms
+                        if f_rms > 0 else None) for j in leg["joints"]}
+        idx = np.flatnonzero(contact)
+        steps = idx[np.diff(idx, prepend=-2) == 1]  # samples whose predecessor also touched
+        foot = np.column_stack([log[c] for c in leg["foot"][:2]])
+        master = np.column_stack([log[c] for c in leg["master_foot"][:2]])
+        travel = float(np.sum(np.linalg.norm(foot[steps] - foot[steps - 1], axis=1)))
+        commanded = float(np.sum(np.linalg.norm(master[steps] - master[steps - 1], axis=1)))
+        out["stance_travel_ratio"] = travel / commanded if commanded > 0 else None
+    person = np.column_stack([log[c] for c in leg["person_torque"]])
+    payload = np.column_stack([log[c] for c in leg["payload_torque"]])
+    j = int(np.argmax(np.max(np.abs(person), axis=0))) if len(person) else 0
+    if len(person) and np.max(np.abs(person[:, j])) > 0 and np.max(np.abs(payload[:, j])) > 0:
+        p, w = person[:, j], payload[:, j]
+        big = np.abs(p) >= 0.2 * np.max(np.abs(p))
+        out["amplification_ratio"] = float(np.dot(w[big], p[big]) / np.dot(p[big], p[big]))
+        late = np.arange(len(p)) >= int(0.8 * len(p))
+        sel = late & big
+        out["amplification_ratio_holding"] = (float(np.dot(w[sel], p[sel]) / np.dot(p[sel], p[sel]))
+                                              if np.any(sel) else None)
+        out["rho"] = gains.get("rho")
+    return out
+
+
+def plot_leg(result: Result, path: str | Path) -> Path:
+    """The leg's figure (THEORY §8): per joint the leg, the master mapped onto it and the virtual; the
+    co-ordination errors; the foot's contact force; the flywheels; the certificate; and a stick figure
+    of the leg's poses over the run (side view, x-z), the master's commanded foot path dashed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    log, sc = result.log, result.scenario
+    names = log.dtype.names
+    system = sc.system
+    leg = system["leg"]
+    t = log["t"]
+    fig, axes = plt.subplots(3, 3, figsize=(16, 10.5), squeeze=False)
+    title = f"{sc.model}: {Path(sc.path).name}" + (f" - {sc.description}" if sc.description else "")
+    fig.suptitle(title, fontsize=11)
+    for i, j in enumerate(leg["joints"]):
+        ax = axes[0, i]
+        ax.plot(t, np.degrees(log[j["leg"]]), label=f"{j['leg']} (leg)", lw=1.0)
+        ax.plot(t, np.degrees(log[j["master"]]), "--", label=f"{j['master']} (master)", lw=1.0)
+        qv = f"diag_qv{i + 1}"
+        if qv in names:
+            ax.plot(t, np.degrees(log[qv]), ":", label="virtual", lw=1.0)
+        ax.set_title(f"{j['name']}", fontsize=9)
+        ax.set_ylabel("angle [deg]")
+        ax.legend(fontsize=8)
+    ax = axes[1, 0]
+    for j in leg["joints"]:
+        ax.plot(t, 1e3 * (log[j["master"]] - log[j["leg"]]), label=j["name"], lw=1.0)
+    ax.set_ylabel("master - leg [mrad]")
+    ax.set_title("co-ordination", fontsize=9)
+    ax.legend(fontsize=8)
+    ax = axes[1, 1]
+    for c in leg["contact_force"]:
+        ax.plot(t, log[c], label=c, lw=1.0)
+    for c in leg["person_torque"]:
+        if np.any(log[c] != 0):
+            ax.plot(t, log[c], ":", label=f"{c} [N m]", lw=1.0)
+    ax.set_ylabel("foot force [N]")
+    ax.set_title("contact force at the foot, person's torque", fontsize=9)
+    ax.legend(fontsize=8)
+    ax = axes[1, 2]
+    for term in system.get("energy", {}).get("tank", []):
+        if "diag" in term and f"diag_{term['diag']}" in names:
+            ax.plot(t, log[f"diag_{term['diag']}"], label=term["diag"], lw=1.0)
+    ax.set_ylabel("flywheel energy [J]")
+    ax.set_title("flywheels", fontsize=9)
+    ax.legend(fontsize=8)
+    ax = axes[2, 0]
+    ax.plot(t, log["certificate"], label="g = E - D_acc", lw=1.0)
+    ax.plot(t, log["tank"], label="tanks E", lw=1.0)
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_ylabel("energy [J]")
+    ax.set_xlabel("t [s]")
+    ax.set_title("passivity", fontsize=9)
+    ax.legend(fontsize=8)
+    ax = axes[2, 1]
+    for c in ("u_u_" + a for a in (system.get("components", {}).get("actuators", {}) or {})):
+        if c in names:
+            ax.plot(t, 1e6 * log[c], label=c[4:], lw=1.0)
+    ax.set_ylabel("valve opening [mm^2]")
+    ax.set_xlabel("t [s]")
+    ax.set_title("valves", fontsize=9)
+    ax.legend(fontsize=8)
+    ax = axes[2, 2]
+    foot = [log[c] for c in leg["foot"]]
+    knee = [log[c] for c in leg["knee"]]
+    poses = np.linspace(0, len(t) - 1, 12).astype(int)
+    cmap = plt.get_cmap("viridis")
+    for n, k in enumerate(poses):
+        colour = cmap(n / max(len(poses) - 1, 1))
+        ax.plot([0.0, knee[0][k], foot[0][k]], [0.0, knee[2][k], foot[2][k]], "-o", color=colour, ms=2.5, lw=1.2)
+    ax.plot(foot[0], foot[2], color="gray", lw=0.6, label="foot")
+    ax.plot(log[leg["master_foot"][0]], log[leg["master_foot"][2]], "--", color="k", lw=0.6, label="master's foot")
+    z_g = result.plant_parameters.get("z_g")
+    if z_g is not None and z_g > -0.9:
+        ax.axhline(z_g, color="brown", lw=1.0, label="ground")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_title("poses over the run (dark: early, light: late)", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 # ---------------------------------------------------------------------------------------------
@@ -555,6 +702,8 @@ def plot(result: Result, path: str | Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    if "leg" in result.scenario.system:
+        return plot_leg(result, path)
     log, sc = result.log, result.scenario
     names = log.dtype.names
     system = sc.system

@@ -193,7 +193,8 @@ def test_closed_loop_fmu_validates_and_equals_the_runtime(model, fmus, tmp_path)
     result = simulate(scenario, progress=False)
     log = result.log
     env = [v for v in info.variables if v.causality == "input"]
-    assert "env.x_h" in {v.name for v in env} and any(v.name.startswith("env.F_ext") for v in env)
+    intent = scenario.system["ports"][scenario.human_port]["human"]["intent"]  # x_h; q_op2 on a leg
+    assert f"env.{intent}" in {v.name for v in env} and any(v.name.startswith("env.F_ext") for v in env)
     r = _run_fmu(info, result, scenario, {v.name: log[v.name[4:]] for v in env})
     n = len(log)
     worst = {}

@@ -1,7 +1,7 @@
 """The leg's mechanism and truth plant through the project's emit path (issue 14 item 4) [THEORY §8, §11 item 9].
 
 derive/mechanism.py, derive/phantom.py and derive/leg_plant.py ``functions`` are emitted with
-derive/emit_c.py (as derive/generate.py does, without the catalog: the leg family is not built),
+derive/emit_c.py (as derive/generate.py does, but on their own, without the catalog),
 compiled with the strict flags (runtime/build.py ``STRICT_FLAGS``: -std=c99 -Wall -Wextra -Werror
 -pedantic) and called through ctypes. Double: equal to the sympy expressions (sympy route) or the
 CasADi graph (CasADi route) to 1e-12 relative; float32: within 1e-5 of double, and no double libm call.

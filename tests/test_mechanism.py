@@ -46,18 +46,21 @@ def _random_states(n, seed):
     return q, qd, m_p
 
 
-def test_the_leg_rig_is_refused_only_for_its_family():
-    with pytest.raises(modelfile.ModelError, match="the leg family is not built yet"):
-        modelfile.load_model(RIG_PATH, note=None)
-    model = load_leg_rig()
+def test_the_leg_rig_loads_and_the_leg_family_names_what_it_cannot_drive():
+    model = modelfile.load_model(RIG_PATH, note=None)
     assert model.family == "leg" and len(model["mechanism"]["links"]) == 3
-    # the components are still validated with the family check off: a mount on a fourth joint is named
     raw = modelfile.read_toml(RIG_PATH, error=modelfile.ModelError)
-    raw["actuators"]["knee"]["mount"]["joint"] = 4
+    # a mount on a fourth joint is named by the components' own check
+    bad = modelfile.read_toml(RIG_PATH, error=modelfile.ModelError)
+    bad["actuators"]["knee"]["mount"]["joint"] = 4
     with pytest.raises(modelfile.ModelError, match="mount.joint"):
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(modelfile, "_check_family", lambda d, w: None)
-            modelfile.validate(raw, str(RIG_PATH), RIG_PATH.stem)
+        modelfile.validate(bad, str(RIG_PATH), RIG_PATH.stem)
+    # two cylinders on one joint, a pneumatic master: the leg family's rules (derive/modelfile.py _check_leg)
+    bad = modelfile.read_toml(RIG_PATH, error=modelfile.ModelError)
+    bad["actuators"]["knee"]["mount"]["joint"] = 2
+    with pytest.raises(modelfile.ModelError, match="one cylinder on each of joints"):
+        modelfile.validate(bad, str(RIG_PATH), RIG_PATH.stem)
+    del raw
 
 
 def test_foot_and_gravity_at_the_posture_match_a_planar_hand_calculation():

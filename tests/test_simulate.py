@@ -175,6 +175,16 @@ def test_figures_are_written(tmp_path):
 def test_shipped_scenarios_give_finite_metrics_with_every_key(path):
     r = sim.simulate(load_scenario(path))
     m = r.metrics
+    if "leg" in r.scenario.system:  # joint ports: the leg's own figures (tests/test_leg.py judges them)
+        for key in ("rms_joint_errors", "rms_joint_error", "passivity_certificate_min", "energy_accounting_error",
+                    "tank_energy_min", "nan_count"):
+            values = m[key].values() if isinstance(m[key], dict) else [m[key]]
+            assert all(v is not None and math.isfinite(v) for v in values), (key, m[key])
+        assert m["rms_joint_error"] == max(m["rms_joint_errors"].values())
+        assert m["nan_count"] == 0 and m["steps"] == round(r.scenario.duration * r.scenario.control_rate)
+        assert m["passivity_margin_min"] > 0 and m["tank_energy_min"] > 0
+        assert ("stance_travel_ratio" in m) == (m["contact_steps"] >= 10)
+        return
     for key in sim.METRIC_KEYS:
         assert key in m, key
         values = m[key].values() if isinstance(m[key], dict) else [m[key]]

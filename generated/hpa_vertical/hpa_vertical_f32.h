@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: 6a1834182326f40d6bf0940746a955778512ce3253d360dff6be343eb642924d
+ * generator hash: 428e4b5078c4f7ef65fba34cdacd49036519ca0044a3179960414084e2aa5aa9
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
