@@ -121,17 +121,18 @@ SCENARIO_GAINS = {
     "E_f0": (0.0, 1e3, False, False, "initial flywheel energy of this port"),
 }
 LIMITS = {"q": math.pi, "qd": 20.0, "tau": 1e3}
-# Defaults per joint (docs/theory.md "Crawler leg: the controller"), tuned on the shipped scenarios with
-# valve lags of 2-5 ms against the controller's 3 ms:
+# Defaults per joint (docs/theory.md "Crawler leg: the controller", items 1-2), tuned on the shipped
+# scenarios with valve lags of 2-5 ms against the controller's 3 ms and friction 2-6 N:
 # - virtual inertia Mv = 6 r^2 (r the moment arm at q = 0; THEORY §8 starts at 1.5 r^2);
-# - the leg-virtual mode at OMEGA_V on each joint's shape mass M_E = (1/M_jj + 1/Mv)^-1, critically
-#   damped: KP = OMEGA_V^2 M_E, KD = 2 OMEGA_V M_E. THEORY §8's 8 x 4500 r^2 with 1.5 r^2 put it at
-#   155 rad/s and saturated every valve (148 mrad on the knee); a rule in r alone left the light knee
-#   at 87 rad/s, which limit-cycled with a 5 ms lag;
+# - the leg-virtual stiffness puts that mode at OMEGA_V on each joint's shape mass
+#   M_E = (1/M_jj + 1/Mv)^-1, KP = OMEGA_V^2 M_E, with no damping (KD = 0): with KD = 2 OMEGA_V M_E
+#   the knee limit-cycled at a 5 ms lag and 2 N of friction (62 mrad on leg_adb), with KD = 0 it
+#   stays at 1.7 mrad. THEORY §8's 8 x 4500 r^2 with 1.5 r^2 put the mode at 155 rad/s and saturated
+#   every valve (148 mrad on the knee); a rule in r alone left the light knee at 87 rad/s;
 # - the master-leg mode at OMEGA_MS on mu = (1/(rho_m Mm_jj) + 1/M_jj)^-1, KPm = OMEGA_MS^2 mu,
-#   KDm = 0.002 KPm (THEORY §7's rule; 130 rather than §7's 120 rad/s puts hard contact on the thigh
-#   within 0.6 mrad/N).
-MV_PER_R2, OMEGA_V, OMEGA_MS, KDM_RATIO = 6.0, 40.0, 130.0, 0.002
+#   KDm = 0.004 KPm (0.002, THEORY §7's ratio, also limit-cycled at 5 ms); 130 rather than §7's
+#   120 rad/s puts hard contact on the thigh within 0.6 mrad/N.
+MV_PER_R2, OMEGA_V, OMEGA_MS, KDM_RATIO = 6.0, 40.0, 130.0, 0.004
 FRICTION_FF = 0.0  # N: off; THEORY §8 reports 2 N helping, here 2 N changed the free run by -1..+2 % at 2 ms and +41 % on joint 2 at 5 ms
 DEFAULT_RHO = 0.0  # teleoperation; on-site amplification sets rho (THEORY §8's lift: 3)
 STATUS_BITS = hpa.STATUS_BITS
@@ -201,7 +202,7 @@ def default_gains(model) -> dict[str, float]:
         mu = 1.0 / (1.0 / (rho_m * pn["Mm"][j]) + 1.0 / pn["M"][j])
         Mv = MV_PER_R2 * r2
         M_E = 1.0 / (1.0 / pn["M"][j] + 1.0 / Mv)
-        out.update({f"Mv{j + 1}": Mv, f"KP{j + 1}": OMEGA_V ** 2 * M_E, f"KD{j + 1}": 2 * OMEGA_V * M_E,
+        out.update({f"Mv{j + 1}": Mv, f"KP{j + 1}": OMEGA_V ** 2 * M_E, f"KD{j + 1}": 0.0,
                     f"KPm{j + 1}": OMEGA_MS ** 2 * mu, f"KDm{j + 1}": KDM_RATIO * OMEGA_MS ** 2 * mu})
     out.update({k: hpa.DEFAULT_GAINS[k] for k in SHARED_GAINS if k in hpa.DEFAULT_GAINS})
     out["aw_gap"], out["aw_speed"] = 0.05, 1.0  # rad, rad/s
