@@ -300,29 +300,38 @@ def fused_selects(instructions: dict[int, tuple], uses: dict[int, int]) -> tuple
     """Where CasADi's expansion of ``if_else(c, a, b)`` can be one select.
 
     SX ``if_else`` is ``(c ? a : 0) + (!c ? b : 0)``. For an addition of two such selects on ``c``
-    and ``!c`` that feed nothing else, returns ``{add: (c, a, b)}`` and the instructions the
-    fused form no longer needs (the two selects, and ``!c`` when nothing else uses it).
+    and ``!c``, returns ``{add: (c, a, b)}`` and the instructions the fused form no longer needs:
+    the two selects, and ``!c``, when nothing else uses them (a half that CasADi's common
+    subexpressions share between several ``if_else``, such as ``(!c ? lo : 0)`` of two searches on
+    the same bracket, stays for the uses that are not fused).
     ``instructions``: value -> ``(op, argument values, extra)``; ``uses``: value -> use count
-    (updated for the removed ``!c`` uses).
+    (updated for the removed uses).
     """
     fused: dict[int, tuple] = {}
-    dropped: set[int] = set()
+    halves: list[tuple[int, int, int]] = []  # (select on c, select on !c, !c) of each fused addition
+    dropped_halves: set[int] = set()
     for k, (op, args, _) in instructions.items():
         if op != ca.OP_ADD or args[0] == args[1]:
             continue
         x, y = args
-        if (instructions[x][0] != ca.OP_IF_ELSE_ZERO or instructions[y][0] != ca.OP_IF_ELSE_ZERO
-                or uses[x] != 1 or uses[y] != 1):
+        if instructions[x][0] != ca.OP_IF_ELSE_ZERO or instructions[y][0] != ca.OP_IF_ELSE_ZERO:
             continue
         (cx, ax), (cy, ay) = instructions[x][1], instructions[y][1]
-        for c, a, not_c, b in ((cx, ax, cy, ay), (cy, ay, cx, ax)):
+        for c, a, not_c, b, on_c, on_not_c in ((cx, ax, cy, ay, x, y), (cy, ay, cx, ax, y, x)):
             if instructions[not_c][0] == ca.OP_NOT and instructions[not_c][1][0] == c:
                 fused[k] = (c, a, b)
-                dropped |= {x, y}
-                uses[not_c] -= 1
-                if uses[not_c] == 0:
-                    dropped.add(not_c)
+                uses[x] -= 1
+                uses[y] -= 1
+                halves.append((on_c, on_not_c, not_c))
                 break
+    dropped: set[int] = set()
+    for on_c, on_not_c, not_c in halves:
+        dropped.update(v for v in (on_c, on_not_c) if uses[v] == 0)
+        if uses[on_not_c] == 0 and on_not_c not in dropped_halves:
+            dropped_halves.add(on_not_c)
+            uses[not_c] -= 1  # the dropped half was a use of !c
+            if uses[not_c] == 0:
+                dropped.add(not_c)
     return fused, dropped
 
 
@@ -340,7 +349,8 @@ def _weight(op) -> int:
 
 
 def lazy_regions(instructions: dict[int, tuple], fused: dict[int, tuple], dropped: set[int],
-                 threshold: int = LAZY_BRANCH_WEIGHT, weights: dict[int, int] | None = None
+                 threshold: int = LAZY_BRANCH_WEIGHT, weights: dict[int, int] | None = None,
+                 group_conditions: set[int] | frozenset = frozenset(), group_of: dict[int, int] | None = None
                  ) -> tuple[dict[int, tuple | None], set[tuple]]:
     """Where each value is computed: in the main line (``None``) or inside a side of a select.
 
@@ -352,11 +362,19 @@ def lazy_regions(instructions: dict[int, tuple], fused: dict[int, tuple], droppe
     the set of sides that stay (each becomes an ``if``/``else`` block around its select); ``weights``
     overrides :func:`_weight` per value (a call weighs its callee's operations). The values
     are the same as in the main line: a value skipped is one no output uses on the path taken.
+
+    The selects of the main line whose condition is in ``group_conditions`` share their sides
+    with the other main-line selects on the same condition (a group; ``group_of`` is filled with
+    select -> the group's representative, whose sides they are): a value that only their true
+    (false) sides need is computed once inside one ``if`` (``else``) block for all of them, where
+    each select alone would leave it in the main line (the quotients of derive/divided.py: ``K``,
+    ``g`` and ``H`` of one ``z`` share its ``log1p``).
     """
     parent: dict[tuple, tuple | None] = {}
     depth: dict[tuple | None, int] = {None: 0}
     uses: dict[int, list] = {}
     place: dict[int, tuple | None] = {}
+    reps: dict[int, int] = {}  # condition -> representative of its group
 
     def common(a, b):
         while depth[a] > depth[b]:
@@ -380,10 +398,15 @@ def lazy_regions(instructions: dict[int, tuple], fused: dict[int, tuple], droppe
         place[k] = here
         if k in fused:
             c, a, b = fused[k]
-            for side in ((k, 0), (k, 1)):
+            rep = k
+            if here is None and c in group_conditions:
+                rep = reps.setdefault(c, k)
+            if group_of is not None:
+                group_of[k] = rep
+            for side in ((rep, 0), (rep, 1)):
                 parent[side] = here
                 depth[side] = depth[here] + 1
-            for v, r in ((c, here), (a, (k, 0)), (b, (k, 1))):
+            for v, r in ((c, here), (a, (rep, 0)), (b, (rep, 1))):
                 uses.setdefault(v, []).append(r)
         else:
             for v in args:
@@ -405,7 +428,16 @@ def lazy_regions(instructions: dict[int, tuple], fused: dict[int, tuple], droppe
     return {k: effective(r) for k, r in place.items()}, kept
 
 
-def interleaved_calls(instructions: dict[int, tuple], fused: dict[int, tuple], place: dict, kept: set) -> list[int]:
+class GroupCycle(Exception):
+    """A group of selects that cannot be one block: a value its sides need depends on one of them."""
+
+    def __init__(self, conditions: set[int]):
+        super().__init__(conditions)
+        self.conditions = conditions
+
+
+def interleaved_calls(instructions: dict[int, tuple], fused: dict[int, tuple], place: dict, kept: set,
+                      group_of: dict[int, int] | None = None) -> list[int]:
     """The main line (values placed in ``None``) in an order that interleaves independent calls.
 
     Calls are ranked by their depth in the chain of calls that feed them (a root's first Halley
@@ -414,10 +446,26 @@ def interleaved_calls(instructions: dict[int, tuple], fused: dict[int, tuple], p
     included); the rest follow in CasADi's order. Two roots that do not depend on each other then
     alternate step by step, so an out-of-order core overlaps their dependent chains (libm latency)
     instead of running one after the other. Any order that respects the operands gives the same
-    values."""
+    values.
+
+    A group of selects (``group_of``, :func:`lazy_regions`) is emitted as one block where its first
+    member comes, after everything its members and their sides need; raises :class:`GroupCycle`
+    (with the groups' conditions) when such a value depends on a member of the group itself."""
+    group_of = group_of or {}
     main = [k for k in instructions if k in place and place[k] is None]
     calls = [k for k in main if instructions[k][0] == ca.OP_CALL]
-    if len(calls) < 2:
+    group_members: dict[int, list[int]] = {}
+    for k in main:
+        if k in fused:
+            group_members.setdefault(group_of.get(k, k), []).append(k)
+
+    def sides(k) -> tuple:
+        rep = group_of.get(k, k)
+        return (rep, 0), (rep, 1)
+
+    grouped = {k for members in group_members.values() if len(members) > 1
+               and any(side in kept for side in sides(members[0])) for k in members}
+    if len(calls) < 2 and not grouped:
         return main
     position = {k: i for i, k in enumerate(main)}
     side_deps: dict[tuple, set[int]] = {}
@@ -432,43 +480,52 @@ def interleaved_calls(instructions: dict[int, tuple], fused: dict[int, tuple], p
         deps = side_deps.setdefault(r, set())
         deps.update(v for v in operands(k) if place.get(v, 0) is None)
         if k in fused:
-            for side in ((k, 0), (k, 1)):
+            for side in sides(k):
                 deps.update(side_deps.get(side, ()))
 
     def needs(k) -> list[int]:
-        deps = {v for v in operands(k) if place.get(v, 0) is None}
+        members = group_members[group_of.get(k, k)] if k in grouped else [k]
+        deps = {v for j in members for v in operands(j) if place.get(v, 0) is None}
         if k in fused:
-            for side in ((k, 0), (k, 1)):
+            for side in sides(k):
                 if side in kept:
                     deps.update(side_deps.get(side, ()))
+        deps.difference_update(members)  # a member may use another: in order inside the block
         return sorted(deps, key=position.get, reverse=True)
 
+    def cone_order(roots, done: set[int], order: list[int]) -> None:
+        """Append each root's not yet emitted operand cone, then the root (a group: all its members)."""
+        for k in roots:
+            stack = [(k, False)]
+            path: list[int] = []  # the values being expanded: the current chain of dependencies
+            while stack:
+                v, expanded = stack.pop()
+                if v in done:
+                    continue
+                if expanded:
+                    path.pop()
+                    members = group_members[group_of.get(v, v)] if v in grouped else [v]
+                    done.update(members)
+                    order.extend(members)
+                    continue
+                if v in path:
+                    cycle = path[path.index(v):]
+                    raise GroupCycle({fused[u][0] for u in cycle if u in grouped})
+                path.append(v)
+                stack.append((v, True))
+                stack.extend((u, False) for u in needs(v) if u not in done)
+
+    plain: list[int] = []
+    cone_order(main, set(), plain)  # a topological order of the main line, groups as blocks
     rank: dict[int, int] = {}
-    for k in main:
+    for k in plain:
         r = max((rank.get(v, 0) for v in needs(k)), default=0)
         rank[k] = r + (instructions[k][0] == ca.OP_CALL)
     done: set[int] = set()
     order: list[int] = []
-
-    def emit_cone(k) -> None:
-        stack = [(k, False)]
-        while stack:
-            v, expanded = stack.pop()
-            if v in done:
-                continue
-            if expanded:
-                done.add(v)
-                order.append(v)
-                continue
-            stack.append((v, True))
-            stack.extend((u, False) for u in needs(v) if u not in done)
-
     for level in sorted({rank[k] for k in calls}):
-        for k in calls:
-            if rank[k] == level:
-                emit_cone(k)
-    for k in main:
-        emit_cone(k)
+        cone_order([k for k in calls if rank[k] == level], done, order)
+    cone_order(main, done, order)
     return order
 
 
@@ -535,12 +592,27 @@ def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: 
             uses[a] = uses.get(a, 0) + 1
     fused, dropped = fused_selects(instructions, uses)
     truth = {k for k, (op, _, _) in instructions.items() if op in _TRUTH_RESULTS}
-    place, kept = lazy_regions(instructions, fused, dropped, weights=weights)
+    conditions = {c for c, _, _ in fused.values()}  # group the selects on each condition ...
+    while True:
+        group_of: dict[int, int] = {}
+        place, kept = lazy_regions(instructions, fused, dropped, weights=weights, group_conditions=conditions,
+                                   group_of=group_of)
+        try:
+            main_order = interleaved_calls(instructions, fused, place, kept, group_of)
+            break
+        except GroupCycle as cycle:  # ... unless a value their sides need depends on one of them
+            conditions -= cycle.conditions
     members: dict[tuple | None, list[int]] = {}
     for k in instructions:
         if k not in dropped:
             members.setdefault(place[k], []).append(k)
-    members[None] = interleaved_calls(instructions, fused, place, kept)
+    members[None] = main_order
+    order_index = {k: i for i, k in enumerate(instructions)}
+    group_members: dict[int, list[int]] = {}  # representative -> the main-line selects of its group
+    for k in members[None]:
+        if k in fused:
+            group_members.setdefault(group_of.get(k, k), []).append(k)
+    emitted_groups: set[int] = set()
 
     def operand(value: int, as_truth: bool = False) -> str:
         return f"w{value}" if as_truth or value not in truth else f"({real})w{value}"
@@ -552,8 +624,16 @@ def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: 
         if op == _CALL_OUTPUT:
             call_outputs.setdefault(args[0], []).append((k, extra))
 
-    def emit(region, indent: str) -> None:
-        for k in members.get(region, ()):
+    def emit(region, indent: str, selects: list[int] = (), branch: int = 0) -> None:
+        """The values placed in ``region``; in a side, with the assignments of its ``selects`` (their
+        operand ``branch``: 1 true, 2 false) in the order of the instructions."""
+        items = members.get(region, [])
+        if selects:
+            items = sorted([*items, *selects], key=order_index.get)
+        for k in items:
+            if k in selects:
+                lines.append(f"{indent}w{k} = {operand(fused[k][branch])};")
+                continue
             op, args, extra = instructions[k]
             if op == ca.OP_OUTPUT:
                 lines.append(f"{indent}out[{extra}] = {operand(args[0])};")
@@ -572,17 +652,21 @@ def emit_function_fused(f: ca.Function, c_name: str, flavour: Flavour, comment: 
                 continue
             if op == _CALL_OUTPUT:
                 continue  # with its call
-            (ints if k in truth else reals).append(f"w{k}")
-            if k in fused and ((k, 0) in kept or (k, 1) in kept):
-                c, a, b = fused[k]
-                lines.append(f"{indent}if ({operand(c, True)}) {{")
-                emit((k, 0), indent + "  ")
-                lines.append(f"{indent}  w{k} = {operand(a)};")
+            rep = group_of.get(k, k)
+            if k in fused and ((rep, 0) in kept or (rep, 1) in kept):
+                if rep in emitted_groups:
+                    continue  # emitted with the first select of its group
+                emitted_groups.add(rep)
+                group = sorted(group_members.get(rep, [k]) if region is None else [k], key=order_index.get)
+                for j in group:
+                    (ints if j in truth else reals).append(f"w{j}")
+                lines.append(f"{indent}if ({operand(fused[k][0], True)}) {{")
+                emit((rep, 0), indent + "  ", group, 1)
                 lines.append(f"{indent}}} else {{")
-                emit((k, 1), indent + "  ")
-                lines.append(f"{indent}  w{k} = {operand(b)};")
+                emit((rep, 1), indent + "  ", group, 2)
                 lines.append(f"{indent}}}")
                 continue
+            (ints if k in truth else reals).append(f"w{k}")
             if op == ca.OP_INPUT:
                 text = f"in[{extra}]"
             elif op == ca.OP_CONST:

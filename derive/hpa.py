@@ -571,7 +571,8 @@ def _parameters(vec):
     for i, n in enumerate(DEFAULT_GAINS):
         lo, hi = PARAM_RANGES[n]
         out[n] = ca.fmin(ca.fmax(vec[i], lo), hi)  # emitted as selects: NaN goes to an end
-        clamped = ca.logic_or(clamped, ca.logic_not(ca.logic_and(vec[i] >= lo, vec[i] <= hi)))
+        # outside [lo, hi] or NaN exactly when the clamp moved it (NaN != anything): one comparison
+        clamped = ca.logic_or(clamped, out[n] != vec[i])
     out["_clamped"] = clamped
     return out
 

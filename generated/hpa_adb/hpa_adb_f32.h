@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: 6a1834182326f40d6bf0940746a955778512ce3253d360dff6be343eb642924d
+ * generator hash: f55ac07fcdb8eefdffccfd3835f68851cb161c3838aafd5f19a2949ba7a378de
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                 364
- *   controller_step                1960
+ *   controller_step                1914
  *   design_flows                    177
  */
 /* ========================================================================================== */
@@ -292,7 +292,7 @@ int hpa_adb_f32_controller_init(const float *in, float *out);
 /* hpa_adb_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1960 (add 500, mul 471, div 115, sqrt 8, transcendental 53, compare 481, select 332) */
+ *   operations: 1914 (add 500, mul 471, div 115, sqrt 8, transcendental 53, compare 435, select 332) */
 #define HPA_ADB_F32_CONTROLLER_STEP_N_IN 32
 #define HPA_ADB_F32_CONTROLLER_STEP_N_OUT 35
 #define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 168  /* scalar temporaries on the stack */

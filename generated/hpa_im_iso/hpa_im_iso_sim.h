@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     ccc66fc322b149d46192091005d2074ab3e1db5cdb10ca5d785e4dd716d46381
- * generator hash: 6a1834182326f40d6bf0940746a955778512ce3253d360dff6be343eb642924d
+ * generator hash: f55ac07fcdb8eefdffccfd3835f68851cb161c3838aafd5f19a2949ba7a378de
  * Arithmetic operations per function:
  *   plant_step                    46165
  *   plant_init                       77

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     f39c803f5c744aba5b71210aa9989a039ca4678bd999a70d938733a215b8a5b9
- * generator hash: 6a1834182326f40d6bf0940746a955778512ce3253d360dff6be343eb642924d
+ * generator hash: f55ac07fcdb8eefdffccfd3835f68851cb161c3838aafd5f19a2949ba7a378de
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_electric.toml; edit that file or derive/ and run `make generate`.
  * model hash:     b7a6ba64b9b149198ade6b8ef25a6d9e6e93866b3e0d457a4c0d49a2e7f79b9a
- * generator hash: 6a1834182326f40d6bf0940746a955778512ce3253d360dff6be343eb642924d
+ * generator hash: f55ac07fcdb8eefdffccfd3835f68851cb161c3838aafd5f19a2949ba7a378de
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -2798,10 +2798,10 @@ int tele_electric_controller_init(const double *in, double *out)
 {
   double w0, w1, w2, w4, w5, w6, w9, w10, w11, w14, w15, w17;
   double w20, w21, w24, w25, w27, w31, w38, w40, w42, w44, w46, w47;
-  double w48, w49, w50, w56, w57, w58, w62, w64, w65, w66, w67, w68;
-  double w69, w70, w73, w74, w75, w76, w77, w78, w79, w84, w86;
+  double w48, w49, w50, w56, w57, w58, w62, w64, w66, w68, w70, w73;
+  double w74, w75, w76, w77, w78, w79, w84, w86;
   int w3, w7, w8, w12, w13, w16, w18, w19, w22, w23, w26, w28;
-  int w29, w30, w32, w33, w34, w35, w36, w37, w61;
+  int w29, w30, w32, w33, w34, w35, w36, w37;
   double call0_in[3], call0_out[3];
   (void)in;
   w0 = in[0];
@@ -2864,15 +2864,11 @@ int tele_electric_controller_init(const double *in, double *out)
   w57 = (w56 > w47 ? w56 : w47);
   w58 = (w57 < w49 ? w57 : w49);
   out[9] = w58;
-  w61 = (!w37);
   w62 = 0.05;
   w64 = w37 ? w15 : w62;
-  w65 = (w37 ? w25 : 0.0);
   w66 = 200000.0;
-  w67 = (w61 ? w66 : 0.0);
-  w68 = w65 + w67;
-  w69 = (w37 ? w31 : 0.0);
-  w70 = w69 + w67;
+  w68 = w37 ? w25 : w66;
+  w70 = w37 ? w31 : w66;
   call0_in[0] = w64;
   call0_in[1] = w68;
   call0_in[2] = w70;
@@ -2908,41 +2904,39 @@ int tele_electric_controller_step(const double *in, double *out)
   double w85, w86, w87, w90, w92, w95, w101, w102, w107, w108, w111, w113;
   double w114, w115, w116, w117, w118, w119, w123, w124, w129, w130, w133, w134;
   double w135, w140, w141, w142, w143, w144, w145, w146, w147, w148, w149, w150;
-  double w151, w153, w154, w155, w156, w157, w158, w159, w160, w161, w162, w163;
-  double w164, w165, w166, w167, w168, w169, w170, w171, w172, w173, w174, w175;
-  double w176, w177, w178, w179, w180, w181, w182, w183, w184, w185, w186, w187;
-  double w190, w192, w193, w194, w195, w196, w197, w198, w199, w200, w201, w202;
-  double w203, w204, w205, w206, w207, w208, w209, w210, w211, w213, w215, w216;
-  double w217, w218, w219, w220, w221, w222, w223, w224, w225, w226, w227, w228;
-  double w229, w230, w231, w232, w233, w234, w235, w236, w237, w238, w239, w240;
-  double w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251, w252;
-  double w253, w254, w255, w256, w257, w258, w259, w260, w261, w262, w263, w264;
-  double w265, w266, w267, w268, w269, w270, w271, w272, w276, w278, w279, w280;
-  double w281, w282, w283, w284, w285, w286, w287, w288, w289, w290, w291, w292;
-  double w297, w298, w299, w300, w301, w305, w306, w309, w313, w314, w315, w319;
-  double w320, w321, w323, w324, w326, w327, w328, w329, w330, w331, w332, w333;
-  double w334, w335, w336, w337, w338, w339, w340, w341, w342, w343, w344, w346;
-  double w347, w348, w349, w350, w351, w352, w353, w354, w355, w359, w361, w363;
-  double w364, w365, w366, w368, w369, w370, w373, w374, w375, w378, w379, w380;
-  double w381, w382, w383, w384, w385, w386, w387, w388, w389, w390, w396, w398;
-  double w399, w401, w403, w404, w405, w406, w407, w411, w415, w416, w417, w421;
-  double w425, w426, w427, w428, w429, w430, w431, w432, w433, w434, w435, w436;
-  double w437, w438, w439, w440, w441, w442, w443, w444, w445, w446, w447, w448;
-  double w449, w450, w454, w457, w458, w459, w461, w462, w463, w464, w465, w466;
-  double w467, w468, w469, w470, w471, w472, w473, w474, w477, w480, w481, w482;
-  double w486, w487, w488, w492, w493, w497, w500, w502, w504, w506, w510, w513;
-  double w515, w516, w519, w522, w526, w529, w533, w536, w538, w539, w542, w546;
-  double w549, w553, w556, w558, w559, w562, w565, w567, w568, w569, w571, w572;
-  double w574, w577, w581, w584, w586, w587, w673, w689, w695, w696, w697, w698;
-  double w699, w702, w703, w706, w707, w708, w713, w714, w715, w722, w723, w724;
-  double w729, w730, w731, w733, w735, w737, w739, w741, w742, w743, w744, w745;
-  double w746, w747, w748, w749, w750, w751, w752, w753, w755, w756, w758, w759;
-  double w760, w762, w763, w765, w767, w768, w769, w770, w771, w772, w773, w774;
-  double w775, w776, w777, w778, w779, w782, w784, w785, w786, w787, w788, w789;
-  double w790, w791, w793, w795, w797, w799, w801, w803, w805, w807, w809, w810;
-  double w811, w812, w813, w814, w819, w820, w821, w822, w823, w825, w827, w829;
-  double w831, w835, w836, w837, w838, w839, w840, w841, w842, w843, w844, w845;
-  double w846, w847;
+  double w154, w155, w156, w157, w158, w159, w160, w161, w162, w163, w164, w165;
+  double w166, w167, w168, w169, w170, w171, w172, w173, w174, w175, w176, w177;
+  double w178, w179, w180, w181, w182, w183, w184, w185, w186, w187, w190, w192;
+  double w193, w194, w195, w196, w197, w199, w201, w202, w203, w204, w205, w206;
+  double w207, w208, w209, w210, w211, w213, w215, w216, w217, w218, w219, w220;
+  double w221, w222, w223, w224, w227, w228, w229, w230, w231, w232, w234, w235;
+  double w236, w237, w238, w239, w240, w241, w242, w243, w244, w245, w246, w247;
+  double w248, w249, w250, w251, w252, w253, w255, w257, w258, w259, w261, w262;
+  double w263, w264, w265, w266, w267, w268, w269, w270, w271, w272, w276, w278;
+  double w280, w281, w282, w283, w284, w285, w286, w287, w288, w289, w290, w291;
+  double w292, w297, w298, w299, w300, w301, w305, w306, w309, w313, w314, w315;
+  double w319, w320, w321, w323, w324, w326, w327, w328, w329, w330, w331, w332;
+  double w333, w334, w335, w336, w337, w338, w339, w340, w341, w342, w343, w344;
+  double w346, w347, w348, w349, w350, w351, w352, w353, w354, w355, w359, w361;
+  double w364, w366, w368, w369, w370, w373, w374, w375, w378, w379, w380, w381;
+  double w382, w383, w384, w385, w386, w387, w388, w389, w390, w396, w398, w399;
+  double w401, w403, w404, w405, w406, w407, w411, w415, w416, w417, w421, w425;
+  double w426, w427, w428, w429, w430, w431, w432, w433, w434, w435, w436, w437;
+  double w438, w439, w440, w441, w442, w443, w444, w445, w446, w447, w448, w449;
+  double w450, w454, w457, w459, w461, w462, w463, w464, w465, w466, w467, w468;
+  double w469, w470, w471, w472, w473, w474, w477, w480, w482, w486, w488, w492;
+  double w493, w497, w500, w502, w504, w506, w510, w513, w515, w516, w519, w522;
+  double w526, w529, w533, w536, w539, w542, w546, w549, w553, w556, w558, w559;
+  double w562, w565, w567, w568, w569, w571, w572, w574, w577, w581, w584, w586;
+  double w587, w673, w689, w695, w696, w697, w698, w699, w702, w703, w706, w707;
+  double w708, w713, w714, w715, w722, w723, w724, w729, w730, w731, w733, w735;
+  double w737, w739, w741, w742, w743, w744, w745, w746, w747, w748, w749, w750;
+  double w751, w752, w753, w755, w756, w758, w759, w760, w762, w763, w765, w767;
+  double w768, w769, w770, w771, w772, w773, w774, w775, w776, w777, w778, w779;
+  double w782, w784, w785, w786, w787, w788, w789, w790, w791, w793, w795, w797;
+  double w799, w801, w803, w805, w807, w809, w810, w811, w812, w813, w814, w819;
+  double w820, w821, w822, w823, w825, w827, w829, w831, w835, w836, w837, w838;
+  double w839, w840, w841, w842, w843, w844, w845, w846, w847;
   int w3, w7, w8, w12, w13, w16, w18, w19, w22, w23, w26, w28;
   int w29, w30, w32, w33, w34, w35, w36, w37, w41, w45, w46, w50;
   int w51, w55, w56, w59, w60, w63, w64, w67, w68, w72, w73, w76;
@@ -3004,13 +2998,9 @@ int tele_electric_controller_step(const double *in, double *out)
   w37 = (w13 && w36);
   w190 = 0.05;
   w192 = w37 ? w15 : w190;
-  w254 = (w37 ? w25 : 0.0);
-  w189 = (!w37);
   w255 = 200000.0;
-  w256 = (w189 ? w255 : 0.0);
-  w257 = w254 + w256;
-  w260 = (w37 ? w31 : 0.0);
-  w261 = w260 + w256;
+  w257 = w37 ? w25 : w255;
+  w261 = w37 ? w31 : w255;
   call0_in[0] = w192;
   call0_in[1] = w257;
   call0_in[2] = w261;
@@ -3018,11 +3008,11 @@ int tele_electric_controller_step(const double *in, double *out)
   w835 = call0_out[0];
   w836 = call0_out[1];
   w837 = call0_out[2];
+  w42 = in[1];
   w38 = in[0];
   w39 = fabs(w38);
   w40 = 2.0;
   w41 = (w39 <= w40);
-  w42 = in[1];
   w43 = fabs(w42);
   w44 = 100.0;
   w45 = (w43 <= w44);
@@ -3119,11 +3109,8 @@ int tele_electric_controller_step(const double *in, double *out)
   w136 = (w134 <= w135);
   w137 = (w132 && w136);
   w138 = (w89 && w137);
-  w152 = (!w138);
   w199 = (w37 ? w4 : 0.0);
-  w200 = (w152 ? w199 : 0.0);
-  w233 = (w138 ? w42 : 0.0);
-  w234 = w233 + w200;
+  w234 = w138 ? w42 : w199;
   w145 = 0.0;
   w184 = in[26];
   w185 = (w184 > w145 ? w184 : w145);
@@ -3134,8 +3121,7 @@ int tele_electric_controller_step(const double *in, double *out)
   w195 = in[27];
   w196 = (w195 > w145 ? w195 : w145);
   w197 = (w196 < w49 ? w196 : w49);
-  w198 = (w138 ? w61 : 0.0);
-  w201 = w198 + w200;
+  w201 = w138 ? w61 : w199;
   w164 = in[35];
   w165 = 1e-06;
   w166 = (w164 > w165 ? w164 : w165);
@@ -3169,9 +3155,7 @@ int tele_electric_controller_step(const double *in, double *out)
   w148 = w2 + w147;
   w149 = w143 * w148;
   w150 = (w37 ? w9 : 0.0);
-  w151 = (w138 ? w47 : 0.0);
-  w153 = (w152 ? w150 : 0.0);
-  w154 = w151 + w153;
+  w154 = w138 ? w47 : w150;
   w155 = w154 - w150;
   w156 = (w138 ? w52 : 0.0);
   w157 = 6.283185307179586;
@@ -3209,9 +3193,7 @@ int tele_electric_controller_step(const double *in, double *out)
   w222 = in[28];
   w223 = (w222 > w145 ? w222 : w145);
   w224 = (w223 < w27 ? w223 : w27);
-  w225 = (w138 ? w38 : 0.0);
-  w226 = (w152 ? w187 : 0.0);
-  w227 = w225 + w226;
+  w227 = w138 ? w38 : w187;
   w228 = w187 - w227;
   w229 = w224 * w228;
   w230 = in[29];
@@ -3253,10 +3235,8 @@ int tele_electric_controller_step(const double *in, double *out)
   w358 = (w112 && w357);
   w359 = (w358 ? w111 : 0.0);
   w361 = w138 ? w111 : w359;
-  w363 = (w37 ? w835 : 0.0);
   w364 = -1.0;
-  w365 = (w189 ? w364 : 0.0);
-  w366 = w363 + w365;
+  w366 = w37 ? w835 : w364;
   w368 = w138 ? w124 : w366;
   w369 = w835 - w368;
   w370 = w361 - w369;
@@ -3317,6 +3297,8 @@ int tele_electric_controller_step(const double *in, double *out)
   w846 = call1_out[8];
   w847 = call1_out[9];
   w139 = (w37 && w138);
+  w152 = (!w138);
+  w189 = (!w37);
   w247 = w244 + w174;
   w248 = w246 * w247;
   w249 = w211 + w248;
@@ -3326,8 +3308,7 @@ int tele_electric_controller_step(const double *in, double *out)
   w275 = (w76 && w274);
   w276 = (w275 ? w75 : 0.0);
   w278 = w138 ? w75 : w276;
-  w279 = (w138 ? w57 : 0.0);
-  w280 = w279 + w226;
+  w280 = w138 ? w57 : w187;
   w281 = w187 - w280;
   w282 = w65 * w281;
   w283 = (w138 ? w282 : 0.0);
@@ -3422,8 +3403,7 @@ int tele_electric_controller_step(const double *in, double *out)
   w450 = (w448 < w449 ? w448 : w449);
   w454 = w424 ? w450 : w436;
   w457 = w37 ? w454 : w227;
-  w458 = (w138 ? w457 : 0.0);
-  w459 = w458 + w226;
+  w459 = w138 ? w457 : w187;
   out[2] = w459;
   w461 = w211 - w432;
   w462 = w440 * w461;
@@ -3441,12 +3421,10 @@ int tele_electric_controller_step(const double *in, double *out)
   w474 = (w473 < w471 ? w473 : w471);
   w477 = w424 ? w474 : w432;
   w480 = w37 ? w477 : w234;
-  w481 = (w138 ? w480 : 0.0);
-  w482 = w481 + w200;
+  w482 = w138 ? w480 : w199;
   out[3] = w482;
   w486 = w37 ? w174 : w154;
-  w487 = (w138 ? w486 : 0.0);
-  w488 = w487 + w153;
+  w488 = w138 ? w486 : w150;
   out[4] = w488;
   w492 = w37 ? w331 : w156;
   w493 = (w138 ? w492 : 0.0);
@@ -3472,8 +3450,7 @@ int tele_electric_controller_step(const double *in, double *out)
   w533 = w37 ? w384 : w361;
   w536 = w138 ? w533 : w361;
   out[11] = w536;
-  w538 = (w189 ? w368 : 0.0);
-  w539 = w363 + w538;
+  w539 = w37 ? w835 : w368;
   w542 = w138 ? w539 : w368;
   out[12] = w542;
   w546 = w37 ? w265 : w373;

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     a3dd1251d02f9c3ae24678313ac5728bdcfc0f6ada16fc8aef965e4fa5022515
- * generator hash: 6a1834182326f40d6bf0940746a955778512ce3253d360dff6be343eb642924d
+ * generator hash: f55ac07fcdb8eefdffccfd3835f68851cb161c3838aafd5f19a2949ba7a378de
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -2797,13 +2797,13 @@ int tele_iso_energy_rates(const double *in, double *out)
 int tele_iso_controller_init(const double *in, double *out)
 {
   double w0, w1, w3, w6, w7, w8, w11, w12, w14, w18, w23, w24;
-  double w25, w28, w32, w33, w36, w41, w48, w50, w51, w52, w54, w56;
-  double w58, w60, w61, w62, w63, w64, w66, w67, w68, w69, w70, w71;
-  double w74, w75, w76, w77, w78, w79, w80, w86, w87, w88, w90, w91;
-  double w92, w93, w94, w95, w98, w99, w100, w101, w106, w108, w109;
+  double w25, w28, w32, w33, w36, w41, w50, w52, w54, w56, w58, w60;
+  double w61, w62, w63, w64, w67, w69, w71, w74, w75, w76, w77, w78;
+  double w79, w80, w86, w87, w88, w91, w93, w95, w98, w99, w100, w101;
+  double w106, w108, w109;
   int w2, w4, w5, w9, w10, w13, w15, w16, w17, w19, w20, w21;
   int w22, w26, w27, w29, w30, w31, w34, w35, w37, w38, w39, w40;
-  int w42, w43, w44, w45, w46, w47, w49;
+  int w42, w43, w44, w45, w46, w47;
   double call0_in[3], call0_out[3];
   (void)in;
   w1 = in[0];
@@ -2854,28 +2854,19 @@ int tele_iso_controller_init(const double *in, double *out)
   w45 = (w40 && w44);
   w46 = (w45 && w26);
   w47 = (w27 && w46);
-  w48 = (w47 ? w1 : 0.0);
-  w49 = (!w47);
   w50 = 0.05;
-  w51 = (w49 ? w50 : 0.0);
-  w52 = w48 + w51;
-  w66 = (w47 ? w12 : 0.0);
+  w52 = w47 ? w1 : w50;
   w67 = 200000.0;
-  w68 = (w49 ? w67 : 0.0);
-  w69 = w66 + w68;
-  w70 = (w47 ? w18 : 0.0);
-  w71 = w70 + w68;
+  w69 = w47 ? w12 : w67;
+  w71 = w47 ? w18 : w67;
   call0_in[0] = w52;
   call0_in[1] = w69;
   call0_in[2] = w71;
   (void)tele_iso_tele_actuator_energy(call0_in, call0_out);
   w108 = call0_out[0];
-  w90 = (w47 ? w28 : 0.0);
-  w91 = w90 + w51;
-  w92 = (w47 ? w36 : 0.0);
-  w93 = w92 + w68;
-  w94 = (w47 ? w41 : 0.0);
-  w95 = w94 + w68;
+  w91 = w47 ? w28 : w50;
+  w93 = w47 ? w36 : w67;
+  w95 = w47 ? w41 : w67;
   call0_in[0] = w91;
   call0_in[1] = w93;
   call0_in[2] = w95;
@@ -2937,32 +2928,30 @@ int tele_iso_controller_step(const double *in, double *out)
   double w83, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w98;
   double w99, w104, w105, w106, w109, w110, w111, w114, w120, w121, w126, w127;
   double w130, w132, w133, w134, w135, w136, w137, w138, w142, w147, w148, w151;
-  double w152, w157, w159, w160, w161, w162, w163, w164, w165, w166, w167, w168;
-  double w169, w170, w171, w172, w173, w174, w175, w176, w177, w178, w179, w180;
-  double w182, w183, w184, w185, w186, w187, w188, w189, w190, w191, w192, w193;
-  double w194, w195, w196, w197, w198, w199, w200, w201, w202, w203, w204, w205;
-  double w206, w207, w208, w209, w210, w211, w212, w213, w214, w215, w216, w217;
-  double w218, w219, w220, w221, w222, w223, w224, w225, w226, w227, w228, w229;
-  double w230, w231, w232, w233, w234, w235, w236, w238, w240, w241, w242, w243;
-  double w244, w245, w246, w247, w248, w249, w250, w251, w252, w253, w254, w255;
-  double w256, w257, w258, w259, w260, w261, w262, w263, w264, w265, w266, w267;
-  double w268, w269, w270, w271, w272, w273, w274, w275, w276, w277, w278, w279;
-  double w280, w281, w282, w283, w284, w285, w286, w287, w288, w289, w290, w291;
-  double w292, w293, w294, w295, w296, w297, w298, w299, w300, w301, w302, w303;
-  double w304, w305, w306, w307, w308, w309, w311, w312, w313, w314, w315, w316;
-  double w317, w318, w319, w320, w324, w326, w328, w329, w330, w331, w333, w334;
-  double w335, w336, w339, w340, w341, w342, w343, w344, w345, w346, w347, w348;
-  double w349, w350, w351, w352, w353, w354, w355, w356, w357, w358, w359, w360;
-  double w361, w367, w369, w370, w372, w373, w374, w375, w377, w381, w383, w385;
-  double w386, w388, w389, w390, w393, w394, w395, w398, w399, w400, w401, w402;
-  double w403, w404, w405, w406, w407, w408, w409, w410, w416, w418, w419, w422;
-  double w423, w424, w428, w432, w433, w437, w441, w442, w443, w444, w445, w446;
-  double w447, w448, w449, w450, w451, w452, w453, w454, w455, w456, w457, w458;
-  double w459, w460, w461, w462, w463, w464, w465, w466, w470, w473, w474, w475;
-  double w477, w478, w479, w480, w481, w482, w483, w484, w485, w486, w487, w488;
-  double w489, w490, w493, w496, w497, w498, w502, w503, w504, w508, w509, w513;
-  double w516, w518, w519, w522, w526, w529, w533, w536, w538, w539, w542, w545;
-  double w547, w548, w549, w551, w552, w554, w557, w561, w564, w568, w571, w573;
+  double w152, w159, w161, w163, w165, w167, w168, w169, w170, w171, w172, w173;
+  double w174, w175, w176, w177, w178, w179, w183, w184, w185, w186, w187, w188;
+  double w189, w190, w191, w192, w193, w194, w195, w196, w197, w198, w199, w200;
+  double w201, w202, w203, w204, w205, w206, w207, w208, w209, w210, w211, w212;
+  double w213, w214, w215, w217, w218, w219, w220, w221, w222, w224, w226, w227;
+  double w228, w229, w230, w231, w232, w233, w234, w235, w236, w238, w240, w241;
+  double w242, w243, w244, w245, w246, w247, w248, w249, w252, w253, w254, w255;
+  double w256, w257, w259, w260, w261, w262, w263, w264, w265, w266, w267, w268;
+  double w269, w270, w271, w272, w273, w274, w275, w276, w277, w278, w279, w280;
+  double w281, w283, w284, w286, w287, w288, w289, w290, w291, w292, w293, w294;
+  double w295, w296, w297, w298, w299, w300, w301, w302, w303, w304, w305, w306;
+  double w307, w308, w309, w311, w312, w313, w314, w315, w316, w317, w318, w319;
+  double w320, w324, w326, w329, w331, w333, w334, w335, w336, w339, w340, w341;
+  double w343, w344, w345, w346, w347, w348, w349, w350, w351, w352, w353, w354;
+  double w355, w356, w357, w358, w359, w360, w361, w367, w369, w370, w372, w373;
+  double w374, w375, w377, w381, w383, w386, w388, w389, w390, w393, w394, w395;
+  double w398, w399, w400, w401, w402, w403, w404, w405, w406, w407, w408, w409;
+  double w410, w416, w418, w419, w422, w423, w424, w428, w432, w433, w437, w441;
+  double w442, w443, w444, w445, w446, w447, w448, w449, w450, w451, w452, w453;
+  double w454, w455, w456, w457, w458, w459, w460, w461, w462, w463, w464, w465;
+  double w466, w470, w473, w475, w477, w478, w479, w480, w481, w482, w483, w484;
+  double w485, w486, w487, w488, w489, w490, w493, w496, w498, w502, w504, w508;
+  double w509, w513, w516, w519, w522, w526, w529, w533, w536, w538, w539, w542;
+  double w545, w547, w548, w549, w551, w552, w554, w557, w561, w564, w568, w571;
   double w574, w577, w581, w584, w588, w591, w593, w594, w597, w600, w602, w603;
   double w604, w606, w607, w609, w612, w616, w619, w621, w622, w708, w724, w730;
   double w731, w732, w733, w734, w737, w738, w741, w742, w743, w748, w749, w750;
@@ -3044,17 +3033,11 @@ int tele_iso_controller_step(const double *in, double *out)
   w45 = (w40 && w44);
   w46 = (w45 && w26);
   w47 = (w27 && w46);
-  w157 = (w47 ? w1 : 0.0);
-  w158 = (!w47);
   w159 = 0.05;
-  w160 = (w158 ? w159 : 0.0);
-  w161 = w157 + w160;
-  w162 = (w47 ? w12 : 0.0);
+  w161 = w47 ? w1 : w159;
   w163 = 200000.0;
-  w164 = (w158 ? w163 : 0.0);
-  w165 = w162 + w164;
-  w166 = (w47 ? w18 : 0.0);
-  w167 = w166 + w164;
+  w165 = w47 ? w12 : w163;
+  w167 = w47 ? w18 : w163;
   call0_in[0] = w161;
   call0_in[1] = w165;
   call0_in[2] = w167;
@@ -3062,12 +3045,9 @@ int tele_iso_controller_step(const double *in, double *out)
   w872 = call0_out[0];
   w873 = call0_out[1];
   w874 = call0_out[2];
-  w216 = (w47 ? w28 : 0.0);
-  w217 = w216 + w160;
-  w282 = (w47 ? w36 : 0.0);
-  w283 = w282 + w164;
-  w285 = (w47 ? w41 : 0.0);
-  w286 = w285 + w164;
+  w217 = w47 ? w28 : w159;
+  w283 = w47 ? w36 : w163;
+  w286 = w47 ? w41 : w163;
   call0_in[0] = w217;
   call0_in[1] = w283;
   call0_in[2] = w286;
@@ -3075,6 +3055,7 @@ int tele_iso_controller_step(const double *in, double *out)
   w885 = call0_out[0];
   w886 = call0_out[1];
   w887 = call0_out[2];
+  w59 = in[1];
   w48 = -1.2;
   w49 = in[0];
   w50 = (w48 <= w49);
@@ -3086,7 +3067,6 @@ int tele_iso_controller_step(const double *in, double *out)
   w56 = (w54 <= w51);
   w57 = (w55 && w56);
   w58 = (w53 && w57);
-  w59 = in[1];
   w60 = fabs(w59);
   w61 = 100.0;
   w62 = (w60 <= w61);
@@ -3183,15 +3163,10 @@ int tele_iso_controller_step(const double *in, double *out)
   w153 = (w152 <= w111);
   w154 = (w150 && w153);
   w155 = (w113 && w154);
-  w181 = (!w155);
   w224 = (w47 ? w6 : 0.0);
-  w225 = (w181 ? w224 : 0.0);
-  w258 = (w155 ? w59 : 0.0);
-  w259 = w258 + w225;
+  w259 = w155 ? w59 : w224;
   w179 = (w47 ? w23 : 0.0);
-  w180 = (w155 ? w68 : 0.0);
-  w182 = (w181 ? w179 : 0.0);
-  w183 = w180 + w182;
+  w183 = w155 ? w68 : w179;
   w184 = w183 - w179;
   w185 = (w155 ? w73 : 0.0);
   w186 = 6.283185307179586;
@@ -3240,8 +3215,7 @@ int tele_iso_controller_step(const double *in, double *out)
   w220 = in[31];
   w221 = (w220 > w174 ? w220 : w174);
   w222 = (w221 < w70 ? w221 : w70);
-  w223 = (w155 ? w64 : 0.0);
-  w226 = w223 + w225;
+  w226 = w155 ? w64 : w224;
   w227 = in[36];
   w228 = (w227 > w194 ? w227 : w194);
   w229 = (w228 < w172 ? w228 : w172);
@@ -3263,9 +3237,7 @@ int tele_iso_controller_step(const double *in, double *out)
   w247 = in[32];
   w248 = (w247 > w174 ? w247 : w174);
   w249 = (w248 < w14 ? w248 : w14);
-  w250 = (w155 ? w49 : 0.0);
-  w251 = (w181 ? w161 : 0.0);
-  w252 = w250 + w251;
+  w252 = w155 ? w49 : w161;
   w253 = w161 - w252;
   w254 = w249 * w253;
   w255 = in[33];
@@ -3331,10 +3303,8 @@ int tele_iso_controller_step(const double *in, double *out)
   w323 = (w84 && w322);
   w324 = (w323 ? w83 : 0.0);
   w326 = w155 ? w83 : w324;
-  w328 = (w47 ? w872 : 0.0);
   w329 = -1.0;
-  w330 = (w158 ? w329 : 0.0);
-  w331 = w328 + w330;
+  w331 = w47 ? w872 : w329;
   w333 = w155 ? w99 : w331;
   w334 = w872 - w333;
   w335 = w326 - w334;
@@ -3342,8 +3312,7 @@ int tele_iso_controller_step(const double *in, double *out)
   w339 = w155 ? w78 : w280;
   w340 = w280 + w339;
   w341 = w336 * w340;
-  w342 = (w155 ? w54 : 0.0);
-  w343 = w342 + w251;
+  w343 = w155 ? w54 : w161;
   w344 = w161 - w343;
   w345 = w341 * w344;
   w346 = w335 - w345;
@@ -3397,8 +3366,7 @@ int tele_iso_controller_step(const double *in, double *out)
   w380 = (w131 && w379);
   w381 = (w380 ? w130 : 0.0);
   w383 = w155 ? w130 : w381;
-  w385 = (w47 ? w885 : 0.0);
-  w386 = w385 + w330;
+  w386 = w47 ? w885 : w329;
   w388 = w155 ? w142 : w386;
   w389 = w885 - w388;
   w390 = w383 - w389;
@@ -3445,6 +3413,8 @@ int tele_iso_controller_step(const double *in, double *out)
   w896 = call1_out[8];
   w897 = call1_out[9];
   w156 = (w47 && w155);
+  w158 = (!w47);
+  w181 = (!w155);
   w363 = (w882 != w174);
   w366 = (w884 != w174);
   w367 = (w366 ? w883 : 0.0);
@@ -3505,8 +3475,7 @@ int tele_iso_controller_step(const double *in, double *out)
   w466 = (w464 < w465 ? w464 : w465);
   w470 = w440 ? w466 : w452;
   w473 = w47 ? w470 : w252;
-  w474 = (w155 ? w473 : 0.0);
-  w475 = w474 + w251;
+  w475 = w155 ? w473 : w161;
   out[2] = w475;
   w477 = w236 - w447;
   w478 = w456 * w477;
@@ -3524,12 +3493,10 @@ int tele_iso_controller_step(const double *in, double *out)
   w490 = (w489 < w487 ? w489 : w487);
   w493 = w440 ? w490 : w447;
   w496 = w47 ? w493 : w259;
-  w497 = (w155 ? w496 : 0.0);
-  w498 = w497 + w225;
+  w498 = w155 ? w496 : w224;
   out[3] = w498;
   w502 = w47 ? w203 : w183;
-  w503 = (w155 ? w502 : 0.0);
-  w504 = w503 + w182;
+  w504 = w155 ? w502 : w179;
   out[4] = w504;
   w508 = w47 ? w269 : w185;
   w509 = (w155 ? w508 : 0.0);
@@ -3537,8 +3504,7 @@ int tele_iso_controller_step(const double *in, double *out)
   w513 = w47 ? w349 : w326;
   w516 = w155 ? w513 : w326;
   out[6] = w516;
-  w518 = (w158 ? w333 : 0.0);
-  w519 = w328 + w518;
+  w519 = w47 ? w872 : w333;
   w522 = w155 ? w519 : w333;
   out[7] = w522;
   w526 = w47 ? w280 : w339;
@@ -3566,8 +3532,7 @@ int tele_iso_controller_step(const double *in, double *out)
   w568 = w47 ? w404 : w383;
   w571 = w155 ? w568 : w383;
   out[13] = w571;
-  w573 = (w158 ? w388 : 0.0);
-  w574 = w385 + w573;
+  w574 = w47 ? w885 : w388;
   w577 = w155 ? w574 : w388;
   out[14] = w577;
   w581 = w47 ? w289 : w393;

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     a3dd1251d02f9c3ae24678313ac5728bdcfc0f6ada16fc8aef965e4fa5022515
- * generator hash: 6a1834182326f40d6bf0940746a955778512ce3253d360dff6be343eb642924d
+ * generator hash: f55ac07fcdb8eefdffccfd3835f68851cb161c3838aafd5f19a2949ba7a378de
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
