@@ -165,20 +165,39 @@ def halley_step(gamma: float) -> ca.Function:
     return _STEPS[gamma, inline]
 
 
-def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATIONS):
+def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATIONS,
+                     settled: float | None = None):
     """Adiabatic root ``delta``: ``iterations`` :func:`halley_step` calls from ``delta_iso/gamma`` in
-    the bracket ``[-y1, y2]`` (CasADi SX) [R]."""
+    the bracket ``[-y1, y2]`` (CasADi SX) [R].
+
+    With ``settled`` (m), a step after the first is taken only while the one before it moved
+    ``delta`` by more than ``settled`` (``if_else``: the emitted C skips the step's ``log`` and
+    ``exp`` calls, derive/emit_c.py::lazy_regions); a skipped step leaves ``delta`` and the bracket
+    as they are, so every later one is skipped too. Halley converges cubically, so a step of at
+    most ``settled`` leaves an error of order ``settled^3``/m^2; the tolerance with the early stop
+    is proved like the full iteration's (tests/test_equilibrium.py)."""
     step = halley_step(gamma)
-    lo, hi = -y1, y2
-    delta = _iso_offset_casadi(a, b, G, y1, y2) / float(gamma)
-    for _ in range(iterations):
-        out = step(ca.vertcat(delta, lo, hi, a, b, G, y1, y2))
-        delta, lo, hi = out[0], out[1], out[2]
-    return delta
+    start = _iso_offset_casadi(a, b, G, y1, y2) / float(gamma)
+    out = step(ca.vertcat(start, -y1, y2, a, b, G, y1, y2))
+    if settled is None:
+        for _ in range(iterations - 1):
+            out = step(ca.vertcat(out[0], out[1], out[2], a, b, G, y1, y2))
+        return out[0]
+
+    def rest(previous, delta, lo, hi, remaining):
+        """``delta`` after a step from ``previous``, then the ``remaining`` steps while each moves
+        it by more than ``settled`` (nested: a later step is inside the branch of the one before)."""
+        if remaining == 0:
+            return delta
+        nxt = step(ca.vertcat(delta, lo, hi, a, b, G, y1, y2))
+        return ca.if_else(ca.fabs(delta - previous) > settled,
+                          rest(delta, nxt[0], nxt[1], nxt[2], remaining - 1), delta)
+
+    return rest(start, out[0], out[1], out[2], iterations - 1)
 
 
 def equilibrium_offset(x, P1, P2, G, cyl: Cylinder, process: str, gas: Gas,
-                       iterations: int = ADIABATIC_ITERATIONS):
+                       iterations: int = ADIABATIC_ITERATIONS, settled: float | None = None):
     """``delta = x_ref - x`` where ``P1(x_ref) A1 - P2(x_ref) A2 = G`` along the process curves (CasADi).
 
     Arguments: ``x, P1, P2, G`` CasADi SX (m, Pa, Pa, N); ``cyl`` a :class:`Cylinder`, ``gas`` a
@@ -187,7 +206,8 @@ def equilibrium_offset(x, P1, P2, G, cyl: Cylinder, process: str, gas: Gas,
     ``G = Po Ap + Fad`` the virtual position ``x_d = x + delta`` of §5 / §6.2. Returns SX ``delta``
     (m), strictly inside ``(-y1, y2)`` with ``y1 = L1o + x``, ``y2 = L2o - x``. The isothermal root is
     closed form; the adiabatic one takes ``iterations`` Halley steps (the default is proved to
-    :data:`ADIABATIC_TOLERANCE` m over :data:`ENVELOPE`). Pressures after the move:
+    :data:`ADIABATIC_TOLERANCE` m over :data:`ENVELOPE`), stopping early once a step moves it by
+    at most ``settled`` m when that is given (:func:`adiabatic_offset`). Pressures after the move:
     ``P_i (1 + z_i)^-n`` (:func:`reference_pressures`).
     """
     A1, A2 = float(cyl.A1), float(cyl.A2)
@@ -197,7 +217,7 @@ def equilibrium_offset(x, P1, P2, G, cyl: Cylinder, process: str, gas: Gas,
     if process == "isothermal":
         return _iso_offset_casadi(a, b, G, y1, y2)
     if process == "adiabatic":
-        return adiabatic_offset(a, b, G, y1, y2, float(gas.gamma), iterations)
+        return adiabatic_offset(a, b, G, y1, y2, float(gas.gamma), iterations, settled)
     polytropic_index(process, gas)  # raises with the allowed names
     raise AssertionError
 

@@ -175,6 +175,12 @@ STATUS_BITS = {"corrupted_state": CORRUPTED_STATE, "parameter_clamped": PARAMETE
 # tests/test_equilibrium.py::test_the_controller_iteration_count_is_needed_and_enough,
 # tests/test_hpa.py::test_controller_root_*.
 ROOT_ITERATIONS = 3
+# ... of which the second and third are taken only while the step before moved the root by more than
+# this (m): a step of 1e-8 m leaves an error of order 1e-21 m, and over the same envelope the worst
+# error is that of the full iteration (4.7e-16 m; 1e-6 m gives 6e-14 m, above the tolerance). On the
+# shipped scenarios' closed loop x_d mostly stops after one step and xbar after two (docs/performance.md).
+# tests/test_equilibrium.py::test_the_controller_root_stops_early_within_the_tolerance.
+ROOT_SETTLED = 1e-8
 GAM_FLOOR = 1e-9  # kg/(m^3 s) per m^2 of opening: far below any real Gam (~1e2), only guards 0
 BIG = 1e30
 
@@ -215,7 +221,7 @@ class Design:
     def offset(self, x, P1, P2, G):
         """``delta = x_d - x`` where the actuator with its current masses gives ``Po Ap + F = G``."""
         return equilibrium.equilibrium_offset(x, P1, P2, G, self.cyl, self.process, self.gas,
-                                              iterations=ROOT_ITERATIONS)
+                                              iterations=ROOT_ITERATIONS, settled=ROOT_SETTLED)
 
     def path_fluxes(self, P1, P2, T1, T2, opening_sign_positive):
         """``(Psi1, Psi2)`` of the paths the 5/3 valve connects, >= 0 for normal pressures.

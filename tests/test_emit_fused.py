@@ -134,9 +134,11 @@ def test_a_never_inline_function_is_one_static_helper(tmp_path):
 
 
 def test_the_two_roots_of_the_adiabatic_step_are_interleaved():
-    """derive/emit_c.py::interleaved_calls on the committed C: the controller step's Halley steps
-    alternate between its two roots (each call's first argument is the first result of the call
-    two before it), so their dependent chains overlap."""
+    """derive/emit_c.py::interleaved_calls on the committed C: the controller step's first Halley
+    steps of its two roots are emitted together (each takes its root's start, not a call's result),
+    so their dependent chains overlap; the later steps (derive/hpa.py ROOT_SETTLED) follow each
+    root's first, each inside an ``if`` (taken only while the root still moves) and continuing the
+    call before it."""
     import re
 
     from conftest import ROOT
@@ -148,5 +150,8 @@ def test_the_two_roots_of_the_adiabatic_step_are_interleaved():
     assert len(calls) == 6, len(calls)
     first_in = [re.findall(r"call0_in\[0\] = (w\d+);", body[:c])[-1] for c in calls]
     first_out = [re.search(r"(w\d+) = call0_out\[0\];", body[c:]).group(1) for c in calls]
-    for i in range(2, 6):
-        assert first_in[i] == first_out[i - 2], (i, first_in, first_out)
+    indent = [c - body.rindex("\n", 0, c) - 1 for c in calls]
+    assert not set(first_in[:2]) & set(first_out), (first_in, first_out)  # the two first steps
+    assert indent[0] == indent[1] < min(indent[2:]), indent  # the later ones inside ifs
+    assert (first_in[2], first_in[3]) == (first_out[0], first_out[2]), (first_in, first_out)  # one root
+    assert (first_in[4], first_in[5]) == (first_out[1], first_out[4]), (first_in, first_out)  # the other

@@ -28,11 +28,11 @@ def test_generated_root_is_within_tolerance_on_the_envelope(model_name):
     assert outcome.passed, outcome
 
 
-def _offset_function(process, iterations):
+def _offset_function(process, iterations, settled=None):
     model = load_model(ROOT / "models" / "hpa_adb.toml")
     cyl, gas = Cylinder.from_model(model), Gas.from_model(model)
     x, P1, P2, G = (ca.SX.sym(n) for n in ("x", "P1", "P2", "G"))
-    delta = equilibrium_offset(x, P1, P2, G, cyl, process, gas, iterations=iterations)
+    delta = equilibrium_offset(x, P1, P2, G, cyl, process, gas, iterations=iterations, settled=settled)
     return ca.Function("delta", [x, P1, P2, G], [delta])
 
 
@@ -51,23 +51,35 @@ def test_the_iteration_count_is_needed_and_enough():
     assert np.max(_envelope_errors(ADIABATIC_ITERATIONS - 1)) > ADIABATIC_TOLERANCE
 
 
-def _controller_envelope_errors(iterations, n=200000):
-    """|x + delta - root| on random points of the controller's envelope (derive/hpa.py ROOT_ITERATIONS):
-    chambers 0.8-6.5 bar, the stroke and 5 % beyond either end, |Fad| <= 600 N."""
+def _controller_envelope_errors(iterations, n=200000, settled=None):
+    """|x + delta - root| on random points of the controller's envelope (derive/hpa.py ROOT_ITERATIONS,
+    stopping early at ``settled``): chambers 0.8-6.5 bar, the stroke and 5 % beyond either end,
+    |Fad| <= 600 N."""
     ctx = ob.context("hpa_adb")
     rng = np.random.default_rng(17)
     x = rng.uniform(-0.05, 1.05, n) * ctx.stroke
     P1, P2 = rng.uniform(0.8e5, 6.5e5, n), rng.uniform(0.8e5, 6.5e5, n)
     G = ctx.Po * ctx.Ap + rng.uniform(-600.0, 600.0, n)
-    delta = np.asarray(_offset_function("adiabatic", iterations).map(n)(x, P1, P2, G)).ravel()
+    delta = np.asarray(_offset_function("adiabatic", iterations, settled).map(n)(x, P1, P2, G)).ravel()
     return np.abs(x + delta - ob.force_balance_root(ctx, x, P1, P2, G))
 
 
 def test_the_controller_iteration_count_is_needed_and_enough():
-    from derive.hpa import ROOT_ITERATIONS
+    from derive.hpa import ROOT_ITERATIONS, ROOT_SETTLED
 
-    assert np.max(_controller_envelope_errors(ROOT_ITERATIONS)) <= ADIABATIC_TOLERANCE
-    assert np.max(_controller_envelope_errors(ROOT_ITERATIONS - 1)) > ADIABATIC_TOLERANCE
+    assert np.max(_controller_envelope_errors(ROOT_ITERATIONS, settled=ROOT_SETTLED)) <= ADIABATIC_TOLERANCE
+    assert np.max(_controller_envelope_errors(ROOT_ITERATIONS - 1, settled=ROOT_SETTLED)) > ADIABATIC_TOLERANCE
+
+
+def test_the_controller_root_stops_early_within_the_tolerance():
+    """derive/hpa.py ROOT_SETTLED: a Halley step after the first is taken only while the one before
+    moved the root by more than ROOT_SETTLED. Ten times that still keeps the tolerance on the
+    controller's envelope (the margin: Halley's error goes with the cube of the last step); a hundred
+    times does not, so the early stop acts on these points and its threshold is what keeps it."""
+    from derive.hpa import ROOT_ITERATIONS, ROOT_SETTLED
+
+    assert np.max(_controller_envelope_errors(ROOT_ITERATIONS, settled=10 * ROOT_SETTLED)) <= ADIABATIC_TOLERANCE
+    assert np.max(_controller_envelope_errors(ROOT_ITERATIONS, settled=100 * ROOT_SETTLED)) > ADIABATIC_TOLERANCE
 
 
 def test_adiabatic_halley_is_finite_with_finite_gradient_at_the_stroke_ends():
