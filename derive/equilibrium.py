@@ -91,6 +91,24 @@ def _iso_offset_casadi(a, b, G, y1, y2):
     return 2 * c / denominator
 
 
+def _pade_offset_casadi(a, b, G, y1, y2, gamma: float):
+    """Root of the force balance with ``(1+z)^-gamma`` replaced by its [1/1] Padé approximant
+    ``(1 + p z)/(1 + q z)``, ``p = (1 - gamma)/2``, ``q = (1 + gamma)/2`` (exact to O(z^3)) [R].
+
+    Multiplied by ``(1 + q z1)(1 + q z2)`` the balance is ``e + L delta + Q delta^2 = 0`` with
+    ``e = a - b - G``, ``L = (a p - b q - G q)/y1 - (a q - b p - G q)/y2``,
+    ``Q = (G q^2 - p q (a - b))/(y1 y2)``; the root through ``-e/L`` is
+    ``2 e/(sqrt(L^2 - 4 Q e) - L)``. Returns ``(delta, ok)``: ``ok`` false where that denominator is
+    not positive (``delta`` is then finite but meaningless)."""
+    p, q = (1 - gamma) / 2, (1 + gamma) / 2
+    e = a - b - G
+    L = (a * p - b * q - G * q) / y1 - (a * q - b * p - G * q) / y2
+    Q = (G * q * q - p * q * (a - b)) / (y1 * y2)
+    den = ca.sqrt(ca.fmax(L * L - 4 * Q * e, 0)) - L
+    ok = den > 0
+    return 2 * e / ca.if_else(ok, den, 1.0), ok
+
+
 def adiabatic_residual(delta, a, b, G, y1, y2, gamma):
     """``(r, dr/ddelta, d2r/ddelta2)`` of ``r = a w2 - (b + G w2) w1``, ``w_i = (1 + z_i)^gamma`` (CasADi) [R].
 
@@ -166,7 +184,7 @@ def halley_step(gamma: float) -> ca.Function:
 
 
 def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATIONS,
-                     settled: float | None = None):
+                     settled: float | None = None, pade_start: float | None = None):
     """Adiabatic root ``delta``: ``iterations`` :func:`halley_step` calls from ``delta_iso/gamma`` in
     the bracket ``[-y1, y2]`` (CasADi SX) [R].
 
@@ -175,9 +193,18 @@ def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATI
     ``exp`` calls, derive/emit_c.py::lazy_regions); a skipped step leaves ``delta`` and the bracket
     as they are, so every later one is skipped too. Halley converges cubically, so a step of at
     most ``settled`` leaves an error of order ``settled^3``/m^2; the tolerance with the early stop
-    is proved like the full iteration's (tests/test_equilibrium.py)."""
+    is proved like the full iteration's (tests/test_equilibrium.py).
+
+    With ``pade_start``, the iteration starts from :func:`_pade_offset_casadi` where that root has
+    ``|z1|, |z2| < pade_start`` (near the balance it is off by O(z^3) instead of O(z^2), so the
+    early stop comes a step sooner), else from ``delta_iso/gamma`` (the Padé root degrades where a
+    chamber is nearly emptied: alone it needs more steps on the envelope)."""
     step = halley_step(gamma)
     start = _iso_offset_casadi(a, b, G, y1, y2) / float(gamma)
+    if pade_start is not None:
+        pade, ok = _pade_offset_casadi(a, b, G, y1, y2, float(gamma))
+        near = ca.logic_and(ok, ca.logic_and(ca.fabs(pade) < pade_start * y1, ca.fabs(pade) < pade_start * y2))
+        start = ca.if_else(near, pade, start)
     out = step(ca.vertcat(start, -y1, y2, a, b, G, y1, y2))
     if settled is None:
         for _ in range(iterations - 1):
@@ -197,7 +224,8 @@ def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATI
 
 
 def equilibrium_offset(x, P1, P2, G, cyl: Cylinder, process: str, gas: Gas,
-                       iterations: int = ADIABATIC_ITERATIONS, settled: float | None = None):
+                       iterations: int = ADIABATIC_ITERATIONS, settled: float | None = None,
+                       pade_start: float | None = None):
     """``delta = x_ref - x`` where ``P1(x_ref) A1 - P2(x_ref) A2 = G`` along the process curves (CasADi).
 
     Arguments: ``x, P1, P2, G`` CasADi SX (m, Pa, Pa, N); ``cyl`` a :class:`Cylinder`, ``gas`` a
@@ -207,7 +235,8 @@ def equilibrium_offset(x, P1, P2, G, cyl: Cylinder, process: str, gas: Gas,
     (m), strictly inside ``(-y1, y2)`` with ``y1 = L1o + x``, ``y2 = L2o - x``. The isothermal root is
     closed form; the adiabatic one takes ``iterations`` Halley steps (the default is proved to
     :data:`ADIABATIC_TOLERANCE` m over :data:`ENVELOPE`), stopping early once a step moves it by
-    at most ``settled`` m when that is given (:func:`adiabatic_offset`). Pressures after the move:
+    at most ``settled`` m when that is given, from the Padé start within ``pade_start``
+    (:func:`adiabatic_offset`). Pressures after the move:
     ``P_i (1 + z_i)^-n`` (:func:`reference_pressures`).
     """
     A1, A2 = float(cyl.A1), float(cyl.A2)
@@ -217,7 +246,7 @@ def equilibrium_offset(x, P1, P2, G, cyl: Cylinder, process: str, gas: Gas,
     if process == "isothermal":
         return _iso_offset_casadi(a, b, G, y1, y2)
     if process == "adiabatic":
-        return adiabatic_offset(a, b, G, y1, y2, float(gas.gamma), iterations, settled)
+        return adiabatic_offset(a, b, G, y1, y2, float(gas.gamma), iterations, settled, pade_start)
     polytropic_index(process, gas)  # raises with the allowed names
     raise AssertionError
 

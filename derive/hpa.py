@@ -181,6 +181,10 @@ ROOT_ITERATIONS = 3
 # shipped scenarios' closed loop x_d mostly stops after one step and xbar after two (docs/performance.md).
 # tests/test_equilibrium.py::test_the_controller_root_stops_early_within_the_tolerance.
 ROOT_SETTLED = 1e-8
+# ... and they start from the root of the Padé-approximated balance where it has |z| < this
+# (derive/equilibrium.py::adiabatic_offset): on the closed loops |z| < 0.025 there and the first
+# step then settles both roots on 99 % of the steps; the proof above holds with it.
+ROOT_PADE_START = 0.25
 GAM_FLOOR = 1e-9  # kg/(m^3 s) per m^2 of opening: far below any real Gam (~1e2), only guards 0
 BIG = 1e30
 
@@ -221,7 +225,8 @@ class Design:
     def offset(self, x, P1, P2, G):
         """``delta = x_d - x`` where the actuator with its current masses gives ``Po Ap + F = G``."""
         return equilibrium.equilibrium_offset(x, P1, P2, G, self.cyl, self.process, self.gas,
-                                              iterations=ROOT_ITERATIONS, settled=ROOT_SETTLED)
+                                              iterations=ROOT_ITERATIONS, settled=ROOT_SETTLED,
+                                              pade_start=ROOT_PADE_START)
 
     def path_fluxes(self, P1, P2, T1, T2, opening_sign_positive):
         """``(Psi1, Psi2)`` of the paths the 5/3 valve connects, >= 0 for normal pressures.

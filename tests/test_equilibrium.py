@@ -28,11 +28,12 @@ def test_generated_root_is_within_tolerance_on_the_envelope(model_name):
     assert outcome.passed, outcome
 
 
-def _offset_function(process, iterations, settled=None):
+def _offset_function(process, iterations, settled=None, pade_start=None):
     model = load_model(ROOT / "models" / "hpa_adb.toml")
     cyl, gas = Cylinder.from_model(model), Gas.from_model(model)
     x, P1, P2, G = (ca.SX.sym(n) for n in ("x", "P1", "P2", "G"))
-    delta = equilibrium_offset(x, P1, P2, G, cyl, process, gas, iterations=iterations, settled=settled)
+    delta = equilibrium_offset(x, P1, P2, G, cyl, process, gas, iterations=iterations, settled=settled,
+                               pade_start=pade_start)
     return ca.Function("delta", [x, P1, P2, G], [delta])
 
 
@@ -51,16 +52,20 @@ def test_the_iteration_count_is_needed_and_enough():
     assert np.max(_envelope_errors(ADIABATIC_ITERATIONS - 1)) > ADIABATIC_TOLERANCE
 
 
-def _controller_envelope_errors(iterations, n=200000, settled=None):
+def _controller_envelope_errors(iterations, n=200000, settled=None, pade_start=None):
     """|x + delta - root| on random points of the controller's envelope (derive/hpa.py ROOT_ITERATIONS,
-    stopping early at ``settled``): chambers 0.8-6.5 bar, the stroke and 5 % beyond either end,
+    stopping early at ``settled``, from the Padé start within ``pade_start`` (default: the
+    controller's ROOT_PADE_START)): chambers 0.8-6.5 bar, the stroke and 5 % beyond either end,
     |Fad| <= 600 N."""
+    from derive.hpa import ROOT_PADE_START
+
+    pade_start = ROOT_PADE_START if pade_start is None else pade_start
     ctx = ob.context("hpa_adb")
     rng = np.random.default_rng(17)
     x = rng.uniform(-0.05, 1.05, n) * ctx.stroke
     P1, P2 = rng.uniform(0.8e5, 6.5e5, n), rng.uniform(0.8e5, 6.5e5, n)
     G = ctx.Po * ctx.Ap + rng.uniform(-600.0, 600.0, n)
-    delta = np.asarray(_offset_function("adiabatic", iterations, settled).map(n)(x, P1, P2, G)).ravel()
+    delta = np.asarray(_offset_function("adiabatic", iterations, settled, pade_start).map(n)(x, P1, P2, G)).ravel()
     return np.abs(x + delta - ob.force_balance_root(ctx, x, P1, P2, G))
 
 
@@ -80,6 +85,18 @@ def test_the_controller_root_stops_early_within_the_tolerance():
 
     assert np.max(_controller_envelope_errors(ROOT_ITERATIONS, settled=10 * ROOT_SETTLED)) <= ADIABATIC_TOLERANCE
     assert np.max(_controller_envelope_errors(ROOT_ITERATIONS, settled=100 * ROOT_SETTLED)) > ADIABATIC_TOLERANCE
+
+
+def test_the_controller_root_needs_its_iso_start_far_from_the_balance():
+    """derive/hpa.py ROOT_PADE_START: the Padé start is used only near the balance. Used everywhere
+    (a bound of 1e9) the three steps miss the tolerance on the controller's envelope, with it
+    within four times the controller's bound they keep it."""
+    from derive.hpa import ROOT_ITERATIONS, ROOT_PADE_START, ROOT_SETTLED
+
+    assert np.max(_controller_envelope_errors(ROOT_ITERATIONS, settled=ROOT_SETTLED,
+                                              pade_start=4 * ROOT_PADE_START)) <= ADIABATIC_TOLERANCE
+    assert np.max(_controller_envelope_errors(ROOT_ITERATIONS, settled=ROOT_SETTLED,
+                                              pade_start=1e9)) > ADIABATIC_TOLERANCE
 
 
 def test_adiabatic_halley_is_finite_with_finite_gradient_at_the_stroke_ends():
