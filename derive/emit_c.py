@@ -340,7 +340,10 @@ def fused_selects(instructions: dict[int, tuple], uses: dict[int, int]) -> tuple
 _BRANCH_WEIGHTS = {"transcendental": 20, "div": 4, "sqrt": 4}
 # A side of a select whose own work weighs at least this is computed only when taken (an ``if``
 # in the C); lighter sides stay branch-free selects (a mispredicted branch costs more than they do).
-LAZY_BRANCH_WEIGHT = 40
+# 40 before issue 17's second round; 20 took the controller steps' x86 instructions on the shipped
+# closed loops from 3484 to 3378 (hpa_adb) and 2411 to 2345 (hpa_iso) with no slower call measured
+# (docs/performance.md); 10 saved 1-2 % more.
+LAZY_BRANCH_WEIGHT = 20
 
 
 def _weight(op) -> int:

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     abfb67ebcc74dfe04f90366c45b3ec53f100de06fc7c30244c1dd63987b78588
- * generator hash: 23a49693cd5fab13468164966b34db5e77ef3d16dafa7c58e1f6168a5188e418
+ * generator hash: 06a08bdbeac56a026ba40398221fb9362531fcb0d738949968d4e10d2dcbcaf7
  * Arithmetic operations per function:
  *   plant_step                    46165
  *   plant_init                       77

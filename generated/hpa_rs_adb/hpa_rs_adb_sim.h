@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     4fc43b991c9f86a269da7292f90abe5ea5f61129127654cf7b69a50a96780c25
- * generator hash: 23a49693cd5fab13468164966b34db5e77ef3d16dafa7c58e1f6168a5188e418
+ * generator hash: 06a08bdbeac56a026ba40398221fb9362531fcb0d738949968d4e10d2dcbcaf7
  * Arithmetic operations per function:
  *   plant_step                    44005
  *   plant_init                       77

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: 23a49693cd5fab13468164966b34db5e77ef3d16dafa7c58e1f6168a5188e418
+ * generator hash: 06a08bdbeac56a026ba40398221fb9362531fcb0d738949968d4e10d2dcbcaf7
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134

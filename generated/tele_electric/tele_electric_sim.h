@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_electric.toml; edit that file or derive/ and run `make generate`.
  * model hash:     b7a6ba64b9b149198ade6b8ef25a6d9e6e93866b3e0d457a4c0d49a2e7f79b9a
- * generator hash: 23a49693cd5fab13468164966b34db5e77ef3d16dafa7c58e1f6168a5188e418
+ * generator hash: 06a08bdbeac56a026ba40398221fb9362531fcb0d738949968d4e10d2dcbcaf7
  * Arithmetic operations per function:
  *   plant_step                    44624
  *   plant_init                       72
