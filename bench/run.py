@@ -674,6 +674,7 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
         compiled = load(model_name, generated_dir=generated_dir)
         current = is_current(model, generated_dir / model_name)
         results["machine"].setdefault("design_process", {})[model_name] = compiled.manifest["design_process"]
+        results["machine"].setdefault("family", {})[model_name] = model.family
         t0 = time.perf_counter()
         specs = {s.name: s for s in functions_for(model)}
         phases[f"{model_name}_derive_s"] = time.perf_counter() - t0
@@ -781,9 +782,11 @@ def check_targets(results: dict) -> list[dict]:
             r["ratios"]["casadi_vm_map_over_c"] if ok else None, 10.0, True, "ratio of least times over the same rounds")
         add(f"{m}/controller_step: C vs scalar lambdify, x faster",
             r["ratios"]["lambdify_over_c"] if ok else None, 100.0, True, "ratio of least times over the same rounds")
-        limit = 3000.0 if results["machine"].get("design_process", {}).get(m) == "adiabatic" else 1800.0
-        add(f"{m}/controller_step: x86 instructions per call", r.get("c_instructions") if ok else None,
-            limit, False, "callgrind")
+        # issue 17's instruction targets are the single-DOF amplifier's (hpa_adb 3000, hpa_iso 1800)
+        if results["machine"].get("family", {}).get(m, "amplifier") == "amplifier":
+            limit = 3000.0 if results["machine"].get("design_process", {}).get(m) == "adiabatic" else 1800.0
+            add(f"{m}/controller_step: x86 instructions per call", r.get("c_instructions") if ok else None,
+                limit, False, "callgrind")
         floor = r.get("libm_floor") if ok else None
         add(f"{m}/controller_step: C over its libm throughput floor", floor["ratio"] if floor else None, 1.5, False,
             "bench/floor.py: least times over the same rounds")

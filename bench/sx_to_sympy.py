@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import casadi as ca
+import numpy as np
 import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
 
@@ -250,6 +251,21 @@ def _ordered(pairs: list[tuple[sp.Symbol, sp.Basic]]) -> list[tuple[sp.Symbol, s
     return out
 
 
+class _Broadcasting:
+    """A NumPy logical ufunc whose ``reduce`` broadcasts its arguments first: sympy prints ``And(a, b, c)`` as
+    ``logical_and.reduce((a, b, c))``, which fails when some are arrays and others constants (a check that
+    CasADi folded to ``True``; the leg's controller has them)."""
+
+    def __init__(self, ufunc):
+        self.ufunc = ufunc
+
+    def __call__(self, *args, **kwargs):
+        return self.ufunc(*args, **kwargs)
+
+    def reduce(self, args, *rest, **kwargs):
+        return self.ufunc.reduce(np.broadcast_arrays(*args), *rest, **kwargs)
+
+
 def lambdify(program: SympyProgram, modules="numpy"):
     """``sympy.lambdify`` of the program's outputs with its assignments and ``sympy.cse`` of the rest."""
     def cse(exprs):
@@ -258,6 +274,8 @@ def lambdify(program: SympyProgram, modules="numpy"):
         mine = [(s, e) for (s, _), e in zip(program.assignments, reduced[:len(rhs)])]
         return _ordered(replacements + mine), reduced[len(rhs):]
 
+    if modules == "numpy":
+        modules = [{"logical_and": _Broadcasting(np.logical_and), "logical_or": _Broadcasting(np.logical_or)}, "numpy"]
     return sp.lambdify(program.flat_inputs, program.flat_outputs, modules=modules, cse=cse)
 
 

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: d1967c9023cdfd7dec914f5e4e8d85b588e2ff077b7cdccea4ce3b7bf294172b
+ * generator hash: 38b532b21f5ba80874e7e5458370887ac41c0ff2fc6a8fe157d310f2b55167ac
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      934
  *   energy_rates                    817
- *   controller_init                 364
- *   controller_step                1960
+ *   controller_init                 418
+ *   controller_step                2014
  *   design_flows                    177
  */
 /* ========================================================================================== */
@@ -248,7 +248,7 @@ int hpa_adb_f32_energy_rates(const float *in, float *out);
 /* hpa_adb_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
  *   in:  meas[5] (mixed), params[16] (mixed)
  *   out: state[11] (mixed)
- *   operations: 364 (add 94, mul 116, div 31, sqrt 1, transcendental 18, compare 65, select 39) */
+ *   operations: 418 (add 109, mul 127, div 35, sqrt 2, transcendental 18, compare 80, select 47) */
 #define HPA_ADB_F32_CONTROLLER_INIT_N_IN 21
 #define HPA_ADB_F32_CONTROLLER_INIT_N_OUT 11
 #define HPA_ADB_F32_CONTROLLER_INIT_N_WORK 32  /* scalar temporaries on the stack */
@@ -292,7 +292,7 @@ int hpa_adb_f32_controller_init(const float *in, float *out);
 /* hpa_adb_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1960 (add 500, mul 471, div 115, sqrt 8, transcendental 53, compare 481, select 332) */
+ *   operations: 2014 (add 528, mul 487, div 123, sqrt 10, transcendental 53, compare 465, select 348) */
 #define HPA_ADB_F32_CONTROLLER_STEP_N_IN 32
 #define HPA_ADB_F32_CONTROLLER_STEP_N_OUT 35
 #define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 168  /* scalar temporaries on the stack */

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     502c037c663d9507f6a314d638968e011919fe2733a5cc57e0ea0dbce81cf180
- * generator hash: d1967c9023cdfd7dec914f5e4e8d85b588e2ff077b7cdccea4ce3b7bf294172b
+ * generator hash: 38b532b21f5ba80874e7e5458370887ac41c0ff2fc6a8fe157d310f2b55167ac
  * Arithmetic operations per function:
  *   valve_flow_hip                   40
  *   valve_flows_hip                 134
@@ -35,8 +35,8 @@
  *   actuator_exergy_thigh           210
  *   port_gains_thigh                934
  *   energy_rates_thigh              818
- *   controller_init                1192
- *   controller_step                7057
+ *   controller_init                1354
+ *   controller_step                7395
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_LEG_ADB_F32_H
@@ -473,10 +473,10 @@ int leg_adb_f32_energy_rates_thigh(const float *in, float *out);
 /* leg_adb_f32_controller_init: initial leg controller state from the first measurement. [R] THEORY §8; tests/test_leg.py
  *   in:  meas[21] (mixed), params[40] (mixed)
  *   out: state[45] (mixed)
- *   operations: 1192 (add 309, mul 359, div 93, sqrt 9, transcendental 63, compare 232, select 127) */
+ *   operations: 1354 (add 354, mul 392, div 105, sqrt 12, transcendental 63, compare 277, select 151) */
 #define LEG_ADB_F32_CONTROLLER_INIT_N_IN 61
 #define LEG_ADB_F32_CONTROLLER_INIT_N_OUT 45
-#define LEG_ADB_F32_CONTROLLER_INIT_N_WORK 63  /* scalar temporaries on the stack */
+#define LEG_ADB_F32_CONTROLLER_INIT_N_WORK 76  /* scalar temporaries on the stack */
 #define LEG_ADB_F32_CONTROLLER_INIT_IN_MEAS 0
 #define LEG_ADB_F32_CONTROLLER_INIT_IN_MEAS_Q1 0
 #define LEG_ADB_F32_CONTROLLER_INIT_IN_MEAS_Q2 1
@@ -591,7 +591,7 @@ int leg_adb_f32_controller_init(const float *in, float *out);
 /* leg_adb_f32_controller_step: one fixed-step update of the passive crawler-leg controller. [R] THEORY §8, §6.2-6.3, §7; tests/test_leg.py
  *   in:  state[45] (mixed), meas[21] (mixed), params[40] (mixed)
  *   out: u[6] (mixed), next_state[45] (mixed), diag[55] (mixed), command[6] (mixed)
- *   operations: 7057 (add 1908, mul 1716, div 411, sqrt 40, transcendental 225, compare 1682, select 1075) */
+ *   operations: 7395 (add 2008, mul 1782, div 435, sqrt 46, transcendental 225, compare 1776, select 1123) */
 #define LEG_ADB_F32_CONTROLLER_STEP_N_IN 106
 #define LEG_ADB_F32_CONTROLLER_STEP_N_OUT 112
 #define LEG_ADB_F32_CONTROLLER_STEP_N_WORK 383  /* scalar temporaries on the stack */

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: d1967c9023cdfd7dec914f5e4e8d85b588e2ff077b7cdccea4ce3b7bf294172b
+ * generator hash: 38b532b21f5ba80874e7e5458370887ac41c0ff2fc6a8fe157d310f2b55167ac
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      934
  *   energy_rates                    817
- *   controller_init                 929
- *   controller_step                3990
+ *   controller_init                1045
+ *   controller_step                4228
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ADB_F32_H
@@ -247,7 +247,7 @@ int tele_adb_f32_energy_rates(const float *in, float *out);
 /* tele_adb_f32_controller_init: initial teleoperator state from the first measurement. [R] THEORY §7; tests/test_teleoperator.py
  *   in:  meas[9] (mixed), params[21] (mixed)
  *   out: state[18] (mixed)
- *   operations: 929 (add 246, mul 304, div 66, sqrt 2, transcendental 52, compare 160, select 99) */
+ *   operations: 1045 (add 282, mul 326, div 74, sqrt 4, transcendental 52, compare 192, select 115) */
 #define TELE_ADB_F32_CONTROLLER_INIT_N_IN 30
 #define TELE_ADB_F32_CONTROLLER_INIT_N_OUT 18
 #define TELE_ADB_F32_CONTROLLER_INIT_N_WORK 18  /* scalar temporaries on the stack */
@@ -307,7 +307,7 @@ int tele_adb_f32_controller_init(const float *in, float *out);
 /* tele_adb_f32_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 3990 (add 1017, mul 920, div 229, sqrt 16, transcendental 131, compare 1030, select 647) */
+ *   operations: 4228 (add 1089, mul 970, div 245, sqrt 20, transcendental 131, compare 1094, select 679) */
 #define TELE_ADB_F32_CONTROLLER_STEP_N_IN 48
 #define TELE_ADB_F32_CONTROLLER_STEP_N_OUT 53
 #define TELE_ADB_F32_CONTROLLER_STEP_N_WORK 128  /* scalar temporaries on the stack */
