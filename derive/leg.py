@@ -19,7 +19,8 @@ leg-virtual ``tau_0`` on ``E_0 = q - q_v``::
     ML = rho_m M_m + M + Mv,        aL = ML^-1 ((1 + rho) f - C q' - g(q) + g(q_v))      (a Cholesky solve)
     tau_1 = KPm E_1 + KDm E_1',     tau_0 = KP E_0 + KD E_0'
     tau_a,d = M aL + C q' + g(q) - f + tau_1 - tau_0 + tau_ff,     tau_m,d = M_m aL - tau_1 / rho_m
-    tau_ff,i = r_i F_ff tanh(r_i q_v,i' / V_FF)                     friction feedforward (THEORY §8)
+    tau_ff,i = r_i F_ff tanh(r_i q_v,i' / V_FF)    friction feedforward (THEORY §8), on the leg only: the virtual
+                                                 feels the cylinders' torques without it (docs/theory.md item 8)
 
 On the design model this gives ``q_m'' = aL - (rho_m M_m)^-1 tau_1``, ``q'' = aL + M^-1 (tau_1 - tau_0)``,
 ``q_v'' = aL + Mv^-1 tau_0`` (tests/test_leg.py::test_stage1_gives_the_chained_closed_loop): the three move
@@ -133,7 +134,7 @@ LIMITS = {"q": math.pi, "qd": 20.0, "tau": 1e3}
 #   KDm = 0.004 KPm (0.002, THEORY §7's ratio, also limit-cycled at 5 ms); 130 rather than §7's
 #   120 rad/s puts hard contact on the thigh within 0.6 mrad/N.
 MV_PER_R2, OMEGA_V, OMEGA_MS, KDM_RATIO = 6.0, 40.0, 130.0, 0.004
-FRICTION_FF = 0.0  # N: off; THEORY §8 reports 2 N helping, here 2 N changed the free run by -1..+2 % at 2 ms and +41 % on joint 2 at 5 ms
+FRICTION_FF = 1.0  # N: fed forward along the virtual's motion (docs/theory.md "Crawler leg: the controller" item 8)
 DEFAULT_RHO = 0.0  # teleoperation; on-site amplification sets rho (THEORY §8's lift: 3)
 STATUS_BITS = hpa.STATUS_BITS
 
@@ -268,12 +269,12 @@ def stage1_function(model) -> ca.Function:
     tau_meas = r * Fa
     qdd = mechanism.cholesky_solve(M, tau_meas + f - h)
     qmdd = mechanism.cholesky_solve(Mm, tau_m)
-    qvdd = (rho * f + g_v - rho_m * tau_m - tau_meas) / Mv
+    qvdd = (rho * f + g_v - rho_m * tau_m - (tau_meas - tau_ff)) / Mv
     z_dot = ca.vertcat(qd, qdd, qmd, qmdd, qvd, qvdd, fd)
     return ca.Function("leg_stage1", [z, fd, Fa, r, G],
-                       [tau_a, ca.jtimes(tau_a, z, z_dot), tau_m, tau_1, tau_0, qmdd, g_v],
+                       [tau_a, ca.jtimes(tau_a, z, z_dot), tau_m, tau_1, tau_0, qmdd, g_v, tau_ff],
                        ["z", "fd", "Fa", "r", "gains"],
-                       ["tau_a", "tau_a_dot", "tau_m", "tau_1", "tau_0", "qm_ddot", "g_v"])
+                       ["tau_a", "tau_a_dot", "tau_m", "tau_1", "tau_0", "qm_ddot", "g_v", "tau_ff"])
 
 
 def stage1(model, q, qd, qm, qmd, qv, qvd, f, fd, Fa, r, prm):
@@ -402,8 +403,8 @@ def _step(model, s_raw, m_raw, prm):
 
     qv, qvd = _vec(s, "qv"), _vec(s, "qvd")
     Fa_now = ca.vertcat(*[se["Fa"] for se in sense])
-    tau_a_d, tau_a_dot, tau_m_d, tau_1, tau_0, qmdd, g_v = stage1(model, q, qd, qm, qmd, qv, qvd, f, fd, Fa_now, r,
-                                                                  prm)
+    tau_a_d, tau_a_dot, tau_m_d, tau_1, tau_0, qmdd, g_v, tau_ff = stage1(model, q, qd, qm, qmd, qv, qvd, f, fd,
+                                                                          Fa_now, r, prm)
     Fad = tau_a_d / r
     Fad_dot = (tau_a_dot - Fad * dr * qd) / r
     tau_lim = prm["tau_max"]
@@ -414,14 +415,17 @@ def _step(model, s_raw, m_raw, prm):
     alpha = prm["tau_v"] / dt * (1 - hold)
     lag_ratio = prm["tau_v"] / dt
     tau_meas = r * Fa_now
-    F_pred = rho * f + g_v - rho_m * tau_m_des - tau_meas
+    # the virtual feels the cylinders' torques without the friction feedforward: that part is the
+    # cylinders' own (their tanks pay it through the measured update), not an exchange with the virtual
+    tau_virt = tau_meas - tau_ff
+    F_pred = rho * f + g_v - rho_m * tau_m_des - tau_virt
     qvd_mid = qvd + 0.5 * dt * F_pred / Mv
     u_cmd, betas, limited, saturated, feasible0, st2 = [], [], [], [], [], []
     for i, (a, d) in enumerate(zip(cyls, designs)):
         se = sense[i]
         avail = (tanks[a] - prm[f"E_min_{a}"]) / dt
         args = (x[i], se["P1"], se["P2"], Fad[i], Fad_dot[i], r[i] * qvd[i], prm["lam"], se["Phi1"], se["Phi2"],
-                s[f"u_valve_{a}"], alpha, hold, lag_ratio, avail, tau_meas[i] * qvd_mid[i])
+                s[f"u_valve_{a}"], alpha, hold, lag_ratio, avail, tau_virt[i] * qvd_mid[i])
         if code[i]:
             o = code[i]["side"](ca.vertcat(*args))
             delta, W_e, u_d, sat, cmd_1, f1, cmd_0, f0 = o[0], o[1], o[2], o[3] != 0, o[6], o[7] != 0, o[8], o[9] != 0
@@ -456,7 +460,7 @@ def _step(model, s_raw, m_raw, prm):
 
     # the virtual (trapezoidal) with the actual gates
     beta_c = ca.vertcat(*betas[:JOINTS])
-    F_ng = rho * f - rho_m * beta_m * tau_m - beta_c * tau_meas
+    F_ng = rho * f - rho_m * beta_m * tau_m - beta_c * tau_virt
     F_v = F_ng + beta_c * g_v  # a decoupled joint's virtual does not carry the leg's weight (it would fall up)
     qvd_next = qvd + dt * F_v / Mv
     qv_moved = qv + dt * (qvd + qvd_next) / 2
@@ -501,7 +505,7 @@ def _step(model, s_raw, m_raw, prm):
     nxt["S_virtual"] = S_next
     for i, a in enumerate(cyls):
         nxt.update({f"E_f_{a}": tanks[a], f"W_prev_{a}": sense[i]["W"], f"Fa_prev_{a}": sense[i]["Fa"],
-                    f"x_prev_{a}": x[i], f"virtual_pending_{a}": betas[i] * tau_meas[i] * dqv[i],
+                    f"x_prev_{a}": x[i], f"virtual_pending_{a}": betas[i] * tau_virt[i] * dqv[i],
                     f"u_valve_{a}": u_out[i] + (s[f"u_valve_{a}"] - u_out[i]) * hold})
     nxt["E_f_master"] = tank_master
     nxt["virtual_pending_master"] = beta_m * ca.dot(tau_m, dqv)

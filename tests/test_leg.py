@@ -41,8 +41,9 @@ def _gains(model, **over):
 
 def test_stage1_gives_the_chained_closed_loop():
     """On the design model (measured cylinder torques = the desired, the master's command applied, no
-    operator) ``q_m'' = aL - (rho_m M_m)^-1 tau_1``, ``q'' = aL + M^-1 (tau_1 - tau_0)``,
-    ``q_v'' = aL + Mv^-1 tau_0``: the locked system moves with ``aL`` and the couplings pull."""
+    operator) ``q_m'' = aL - (rho_m M_m)^-1 tau_1``, ``q'' = aL + M^-1 (tau_1 - tau_0 + tau_ff)``,
+    ``q_v'' = aL + Mv^-1 tau_0``: the locked system moves with ``aL`` and the couplings pull; the friction
+    feedforward ``tau_ff`` acts on the leg only (its friction is not in the design model)."""
     model = _model()
     fn = leg.stage1_function(model)
     lin = leg._linkage(model)
@@ -56,7 +57,7 @@ def test_stage1_gives_the_chained_closed_loop():
         f = rng.uniform(-3, 3, 3)
         r = rng.uniform(0.04, 0.07, 3)
         z = np.concatenate([q, qd, qm, qmd, qv, qvd, f])
-        tau_a, _, tau_m, tau_1, tau_0, qmdd, g_v = (np.array(v).ravel() for v in fn(z, np.zeros(3), np.zeros(3), r, G))
+        tau_a, _, tau_m, tau_1, tau_0, qmdd, g_v, tau_ff = (np.array(v).ravel() for v in fn(z, np.zeros(3), np.zeros(3), r, G))
         M = np.array(lin["leg_mass_matrix"](q, 0.0))
         h = np.array(lin["leg_coriolis"](q, qd, 0.0)) @ qd + np.array(lin["leg_gravity"](q, 0.0)).ravel()
         Mm = np.array(ca.evalf(crawler_plant.master_inertia(ca.DM(qm + leg.MASTER_HOME), ca.DM(qmd),
@@ -64,12 +65,12 @@ def test_stage1_gives_the_chained_closed_loop():
         Mv = np.array([g[f"Mv{j}"] for j in (1, 2, 3)])
         qdd = np.linalg.solve(M, tau_a + f - h)
         qmdd_model = np.linalg.solve(Mm, tau_m)
-        qvdd = (g["rho"] * f + g_v - g["rho_m"] * tau_m - tau_a) / Mv
+        qvdd = (g["rho"] * f + g_v - g["rho_m"] * tau_m - (tau_a - tau_ff)) / Mv  # the virtual does not feel tau_ff
         ML = g["rho_m"] * Mm + M + np.diag(Mv)
         aL = np.linalg.solve(ML, (1 + g["rho"]) * f - h + g_v)
         np.testing.assert_allclose(qmdd, qmdd_model, rtol=1e-10, atol=1e-10)
         np.testing.assert_allclose(qmdd_model, aL - np.linalg.solve(g["rho_m"] * Mm, tau_1), rtol=1e-9, atol=1e-9)
-        np.testing.assert_allclose(qdd, aL + np.linalg.solve(M, tau_1 - tau_0), rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(qdd, aL + np.linalg.solve(M, tau_1 - tau_0 + tau_ff), rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(qvdd, aL + tau_0 / Mv, rtol=1e-9, atol=1e-8)
 
 
@@ -87,12 +88,12 @@ def test_stage1_derivative_equals_a_finite_difference_along_the_design_model():
 
     def rate(z):
         q, qd, qm, qmd, qv, qvd, f = (z[3 * i:3 * i + 3] for i in range(7))
-        _, _, tau_m, _, _, _, g_v = (np.array(v).ravel() for v in fn(z, fd, Fa, r, G))
+        _, _, tau_m, _, _, _, g_v, tau_ff = (np.array(v).ravel() for v in fn(z, fd, Fa, r, G))
         M = np.array(lin["leg_mass_matrix"](q, 0.0))
         h = np.array(lin["leg_coriolis"](q, qd, 0.0)) @ qd + np.array(lin["leg_gravity"](q, 0.0)).ravel()
         Mm = np.array(ca.evalf(crawler_plant.master_inertia(ca.DM(qm + leg.MASTER_HOME), ca.DM(qmd), Mp)[0]))
         return np.concatenate([qd, np.linalg.solve(M, r * Fa + f - h), qmd, np.linalg.solve(Mm, tau_m), qvd,
-                               (g["rho"] * f + g_v - g["rho_m"] * tau_m - r * Fa) / Mv, fd])
+                               (g["rho"] * f + g_v - g["rho_m"] * tau_m - (r * Fa - tau_ff)) / Mv, fd])
 
     z = np.concatenate([[0.1, -0.2, 0.3], [0.5, -0.3, 0.2], [0.11, -0.18, 0.32], [0.4, -0.2, 0.1],
                         [0.09, -0.21, 0.29], [0.45, -0.25, 0.15], [0.5, 1.0, -0.5]])
@@ -158,15 +159,37 @@ def test_shipped_scenarios_meet_their_figures(name, case):
         assert m["contact_steps"] >= 1000
 
 
-@pytest.mark.parametrize("lag", (0.002, 0.005))
-def test_free_motion_holds_over_the_valve_lags(lag):
-    """Free motion with the true valve lag 2 or 5 ms (the controller assumes 3 ms), 2 N of friction (the
-    least damped): still within 1 / 1 / 4 mrad (issue 14), and passive. (With 6 N joint 2 is at 1.11 mrad
-    and joint 3 at 4.07-4.09: docs/theory.md "Crawler leg: the controller".)"""
-    m = _run("leg_adb_free", (f"plant.valve_lag={lag}", "plant.friction_coulomb=2.0")).metrics
+CORNERS = [(f, lag) for f in (2.0, 6.0) for lag in (0.002, 0.005)]  # issue 14: friction 2-6 N, lag 2-5 ms
+
+
+@pytest.mark.parametrize("friction, lag", CORNERS)
+@pytest.mark.parametrize("name", MODELS)
+def test_free_motion_meets_its_figure_at_the_corners(name, friction, lag):
+    """Free motion at the corners of issue 14's conditions (the controller assumes a 3 ms lag):
+    within 1 / 1 / 4 mrad, and passive."""
+    m = _run(f"{name}_free", (f"plant.valve_lag={lag}", f"plant.friction_coulomb={friction}")).metrics
     e = list(m["rms_joint_errors"].values())
     assert e[0] <= 1.0e-3 and e[1] <= 1.0e-3 and e[2] <= 4.0e-3, e
     assert m["passivity_certificate_min"] >= 0.0 and m["nan_count"] == 0
+
+
+@pytest.mark.parametrize("friction, lag", CORNERS)
+@pytest.mark.parametrize("case", ("contact", "lift", "step"))
+def test_contact_lift_and_step_meet_their_figures_at_the_corners(case, friction, lag):
+    """Hard contact (<= 0.6 / 3 mrad/N on joints 2 / 3), the 5 kg lift (1 + rho within 3 %, lifting and
+    holding) and the stepping cycle (stance travel >= 85 %) at the corners, on leg_adb (leg_iso is within
+    0.01 of it on every figure; docs/theory.md)."""
+    m = _run(f"leg_adb_{case}", (f"plant.valve_lag={lag}", f"plant.friction_coulomb={friction}")).metrics
+    assert m["passivity_certificate_min"] >= 0.0 and m["nan_count"] == 0
+    if case == "contact":
+        per_n = list(m["coordination_per_contact_force"].values())
+        assert per_n[1] <= 0.6e-3 and per_n[2] <= 3.0e-3, per_n
+    if case == "lift":
+        target = 1 + m["rho"]
+        for key in ("amplification_ratio", "amplification_ratio_holding"):
+            assert abs(m[key] - target) <= 0.03 * target, (key, m[key])
+    if case == "step":
+        assert m["stance_travel_ratio"] >= 0.85, m["stance_travel_ratio"]
 
 
 def random_leg_scenario(rng, model: str) -> dict:

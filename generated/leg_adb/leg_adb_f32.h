@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     502c037c663d9507f6a314d638968e011919fe2733a5cc57e0ea0dbce81cf180
- * generator hash: 38b532b21f5ba80874e7e5458370887ac41c0ff2fc6a8fe157d310f2b55167ac
+ * generator hash: f73a7e7b9a711acc61054ce60344e35224d305f20c9e7c37631777a7065d6b77
  * Arithmetic operations per function:
  *   valve_flow_hip                   40
  *   valve_flows_hip                 134
@@ -36,7 +36,7 @@
  *   port_gains_thigh                934
  *   energy_rates_thigh              818
  *   controller_init                1354
- *   controller_step                7395
+ *   controller_step                7398
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_LEG_ADB_F32_H
@@ -591,10 +591,10 @@ int leg_adb_f32_controller_init(const float *in, float *out);
 /* leg_adb_f32_controller_step: one fixed-step update of the passive crawler-leg controller. [R] THEORY §8, §6.2-6.3, §7; tests/test_leg.py
  *   in:  state[45] (mixed), meas[21] (mixed), params[40] (mixed)
  *   out: u[6] (mixed), next_state[45] (mixed), diag[55] (mixed), command[6] (mixed)
- *   operations: 7395 (add 2008, mul 1782, div 435, sqrt 46, transcendental 225, compare 1776, select 1123) */
+ *   operations: 7398 (add 2011, mul 1782, div 435, sqrt 46, transcendental 225, compare 1776, select 1123) */
 #define LEG_ADB_F32_CONTROLLER_STEP_N_IN 106
 #define LEG_ADB_F32_CONTROLLER_STEP_N_OUT 112
-#define LEG_ADB_F32_CONTROLLER_STEP_N_WORK 383  /* scalar temporaries on the stack */
+#define LEG_ADB_F32_CONTROLLER_STEP_N_WORK 385  /* scalar temporaries on the stack */
 #define LEG_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define LEG_ADB_F32_CONTROLLER_STEP_IN_STATE_QV1 0
 #define LEG_ADB_F32_CONTROLLER_STEP_IN_STATE_QV2 1
