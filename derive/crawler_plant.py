@@ -235,12 +235,8 @@ def functions(model) -> list:
 
 
 def numeric_parameters(model, **changes) -> list[float]:
-    values = {q.name: q.default for q in parameters(model)}
-    unknown = set(changes) - set(values)
-    if unknown:
-        raise KeyError(sorted(unknown))
-    values.update(changes)
-    return [float(values[q.name]) for q in parameters(model)]
+    """The parameter vector with defaults, some changed by name (tests and studies)."""
+    return leg_plant.parameter_vector(parameters(model), changes)
 
 
 def describe(model) -> dict:

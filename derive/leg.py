@@ -132,8 +132,10 @@ LIMITS = {"q": math.pi, "qd": 20.0, "tau": 1e3}
 #   every valve (148 mrad on the knee); a rule in r alone left the light knee at 87 rad/s;
 # - the master-leg mode at OMEGA_MS on mu = (1/(rho_m Mm_jj) + 1/M_jj)^-1, KPm = OMEGA_MS^2 mu,
 #   KDm = 0.004 KPm (0.002, THEORY §7's ratio, also limit-cycled at 5 ms); 130 rather than §7's
-#   120 rad/s puts hard contact on the thigh within 0.6 mrad/N.
-MV_PER_R2, OMEGA_V, OMEGA_MS, KDM_RATIO = 6.0, 40.0, 130.0, 0.004
+#   120 rad/s puts hard contact on the thigh within 0.6 mrad/N, and the thigh's 136 rad/s its free
+#   motion within 1 mrad at 6 N of friction in the randomised runs (146 limit-cycles at 2 N and 5 ms).
+MV_PER_R2, OMEGA_V, KDM_RATIO = 6.0, 40.0, 0.004
+OMEGA_MS = (130.0, 136.0, 130.0)  # rad/s per joint
 FRICTION_FF = 1.0  # N: fed forward along the virtual's motion (docs/theory.md "Crawler leg: the controller" item 8)
 DEFAULT_RHO = 0.0  # teleoperation; on-site amplification sets rho (THEORY §8's lift: 3)
 STATUS_BITS = hpa.STATUS_BITS
@@ -204,7 +206,7 @@ def default_gains(model) -> dict[str, float]:
         Mv = MV_PER_R2 * r2
         M_E = 1.0 / (1.0 / pn["M"][j] + 1.0 / Mv)
         out.update({f"Mv{j + 1}": Mv, f"KP{j + 1}": OMEGA_V ** 2 * M_E, f"KD{j + 1}": 0.0,
-                    f"KPm{j + 1}": OMEGA_MS ** 2 * mu, f"KDm{j + 1}": KDM_RATIO * OMEGA_MS ** 2 * mu})
+                    f"KPm{j + 1}": OMEGA_MS[j] ** 2 * mu, f"KDm{j + 1}": KDM_RATIO * OMEGA_MS[j] ** 2 * mu})
     out.update({k: hpa.DEFAULT_GAINS[k] for k in SHARED_GAINS if k in hpa.DEFAULT_GAINS})
     out["aw_gap"], out["aw_speed"] = 0.05, 1.0  # rad, rad/s
     out["tau_max"] = float(model["master"]["force_limit"]) * float(crawler_plant.phantom.L1)

@@ -386,12 +386,17 @@ def functions(model) -> list:
 
 def numeric_parameters(model, **changes) -> list[float]:
     """The parameter vector with defaults, some changed by name (tests and studies)."""
-    values = {q.name: q.default for q in parameters(model)}
+    return parameter_vector(parameters(model), changes)
+
+
+def parameter_vector(params, changes: dict) -> list[float]:
+    """``params`` (:class:`LegParameter` rows) as a vector of their defaults, some changed by name."""
+    values = {q.name: q.default for q in params}
     unknown = set(changes) - set(values)
     if unknown:
         raise KeyError(sorted(unknown))
     values.update(changes)
-    return [float(values[q.name]) for q in parameters(model)]
+    return [float(values[q.name]) for q in params]
 
 
 __all__ = ["cylinder_rig", "functions", "init_function", "numeric_parameters", "operating_envelope", "parameters",

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     832ea9e0c3e15815f8a35eafbc6c66db7c3766d3d448e380157301f57191754d
- * generator hash: f73a7e7b9a711acc61054ce60344e35224d305f20c9e7c37631777a7065d6b77
+ * generator hash: 9553f68ee0b6e83c1e1fcea8ff3473cca6afbc02fa9e4d3864c2f9ad48c01159
  * Arithmetic operations per function:
  *   valve_flow_hip                   40
  *   valve_flows_hip                 134
