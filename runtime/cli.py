@@ -214,14 +214,28 @@ def _cmd_bench(args) -> int:
     return bench_main(argv)
 
 
+# families whose proofs are their own tests, not verify/check.py's single-rig obligations
+CHECK_NOT_COVERED = {"teleoperation": "tests/test_teleoperation.py, tests/test_teleoperator.py",
+                     "leg": "tests/test_leg.py, tests/test_crawler_plant.py"}
+
+
 def _cmd_check(args) -> int:
     from verify.check import run
+
+    from .scenarios import read_manifest
 
     available = _available_models()
     unknown = [m for m in args.models if m not in available]
     if unknown:
         return _fail(f"unknown model '{unknown[0]}'; generated models are: {', '.join(available)}")
-    return run(args.models or available)
+    family = {m: read_manifest(m).get("system", {}).get("family") for m in available}
+    covered = [m for m in available if family[m] not in CHECK_NOT_COVERED]
+    for m in args.models:
+        if m not in covered:
+            return _fail(f"model '{m}' is of the {family[m]} family: `pneupass check` proves the single-rig "
+                         f"obligations (THEORY §11 2-5, §4.3) of {', '.join(covered)}; the {family[m]} family's "
+                         f"proofs are {CHECK_NOT_COVERED[family[m]]} (make test)")
+    return run(args.models or covered)
 
 
 def _cmd_upgrade(args) -> int:

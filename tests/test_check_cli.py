@@ -39,3 +39,11 @@ def test_a_failing_obligation_is_reported_and_exits_1():
 def test_unknown_model_is_a_usage_error():
     proc = subprocess.run([PNEUPASS, "check", "hpa_nope"], capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 2 and "hpa_adb, " in proc.stderr and "hpa_iso, " in proc.stderr
+
+
+def test_a_system_family_is_named_with_where_its_proofs_are():
+    """The teleoperation and leg families are systems: ``pneupass check`` names their proofs instead of
+    failing inside the single-rig obligations (and leaves them out when no model is named)."""
+    proc = subprocess.run([PNEUPASS, "check", "leg_iso"], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 2 and "leg family" in proc.stderr and "tests/test_leg.py" in proc.stderr
+    assert "Traceback" not in proc.stderr
