@@ -403,7 +403,7 @@ def _state_ok(d: Design, s, prm):
     return ok
 
 
-def _step(d: Design, s_raw, m_raw, prm):
+def _step(d: Design, s_raw, m_raw, prm, direct_first: bool = True):
     ok = _measurement_ok(d, m_raw)
     m = _safe_measurements(d, m_raw, ok)
     x, xdot, P1, P2, Fh = (m[k] for k in MEASUREMENTS)
@@ -489,7 +489,8 @@ def _step(d: Design, s_raw, m_raw, prm):
     # the trapezoidal mid-step virtual velocity, not at xv'_k (they differ by dt Fa/(2 Mv), which
     # dominates the prediction error for a light virtual inertia)
     xv_dot_mid = xv_dot + 0.5 * dt * (prm["rho"] * f - Fa) / prm["Mv"]
-    cmd_1, feasible_1 = _closest_feasible(u_des, avail + Fa * xv_dot_mid, power, kinks, d.u_max)
+    rhs_1 = avail + Fa * xv_dot_mid
+    cmd_1, feasible_1 = _closest_feasible(u_des, rhs_1, power, kinks, d.u_max)
     cmd_0, feasible_0, tried = _closest_feasible(u_des, avail, power, kinks, d.u_max, breakpoints=True)
     beta = ca.if_else(feasible_1, 1.0, 0.0)
     # neither (tank below its reserve), virtual decoupled: the command the bound predicts to return
@@ -498,7 +499,14 @@ def _step(d: Design, s_raw, m_raw, prm):
     # item 5); else close the valve. Never a command that draws energy with the reserve gone.
     credit_cmd, credit_power = _best_credit(*tried)
     u_cmd = ca.if_else(feasible_1, cmd_1, ca.if_else(feasible_0, cmd_0, ca.if_else(credit_power < 0, credit_cmd, 0.0)))
-    limited = ca.logic_and(feasible_1, ca.fabs(cmd_1 - u_des) > 1e-15 * d.u_max)
+    # the desired command itself within the bound (the usual step): the search is skipped; every
+    # value it feeds is a select on this one condition, emitted as one ``if``/``else`` block
+    # (``direct_first=False``: the search alone, tests/test_hpa.py's reference)
+    if direct_first:
+        direct = power(u_des) <= rhs_1
+        u_cmd, beta = ca.if_else(direct, u_des, u_cmd), ca.if_else(direct, 1.0, beta)
+        feasible_0 = ca.if_else(direct, 1.0, feasible_0) != 0  # only read when beta < 1
+    limited = ca.logic_and(beta == 1, ca.fabs(u_cmd - u_des) > 1e-15 * d.u_max)  # cmd_1 when beta = 1
     mean = (1 - alpha) * u_cmd + alpha * u_valve
     p_x = ca.if_else(mean >= 0, g1_plus, g1_minus) * mean - beta * Fa * xv_dot_mid
 

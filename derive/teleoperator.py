@@ -302,14 +302,20 @@ def _stage2(d: hpa.Design, x, P1, P2, Fad, Fad_dot, xv_dot, lam, Phi1, Phi2):
 
 def _bound(d: hpa.Design, u_des, u_valve, g_plus, g_minus, alpha, hold, lag_ratio, avail, virtual):
     """The closest feasible command with ``beta = 1`` (the tank's reserve plus the virtual exchange
-    ``virtual``) and with ``beta = 0``: ``(cmd_1, ok_1, cmd_0, ok_0)`` (docs/theory.md, the flywheel bound)."""
+    ``virtual``) and with ``beta = 0``: ``(cmd_1, ok_1, cmd_0, ok_0)`` (docs/theory.md, the flywheel bound).
+
+    When ``u_des`` itself is within the bound with ``beta = 1`` (the usual step) the searches are
+    skipped, ``cmd_1 = u_des`` and ``(cmd_0, ok_0)`` are ``(u_des, 1)``: they are only read when
+    ``ok_1`` is false. Every output is a select on that one condition (one ``if``/``else`` in the C)."""
     def power(cmd):
         return hpa._committed_power(cmd, u_valve, g_plus, g_minus, alpha, hold, lag_ratio)
 
     kinks = (-alpha * u_valve / (1 - alpha), -hold * u_valve / (1 - hold))
     cmd_1, ok_1 = hpa._closest_feasible(u_des, avail + virtual, power, kinks, d.u_max)
     cmd_0, ok_0 = hpa._closest_feasible(u_des, avail, power, kinks, d.u_max)
-    return cmd_1, ok_1, cmd_0, ok_0
+    direct = power(u_des) <= avail + virtual
+    return (ca.if_else(direct, u_des, cmd_1), ca.if_else(direct, 1.0, ok_1), ca.if_else(direct, u_des, cmd_0),
+            ca.if_else(direct, 1.0, ok_0))
 
 
 def _side_functions(d: hpa.Design, key: tuple) -> dict[str, ca.Function]:

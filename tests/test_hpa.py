@@ -226,3 +226,53 @@ def test_gravity_stage1_holds_the_load_amplified():
     assert abs(diag["Fad"] - diag["Fa"]) < 1e-9 * weight
     ME = d.M * Mv / (d.M + Mv)
     assert ME * weight / d.M > 8.0  # the term the test would miss
+
+
+def _search_only_step(model):
+    """The controller step of derive/hpa.py without its first test of the desired command: the bound's
+    chord search decides every step (``_step(direct_first=False)``), as CasADi SX."""
+    import casadi as ca
+
+    d = _design(model)
+    s, m, p = ca.SX.sym("s", len(STATE)), ca.SX.sym("m", len(MEASUREMENTS)), ca.SX.sym("p", len(PARAM_NAMES))
+    u, _, diag = hpa._step(d, hpa._unpack(s, STATE), hpa._unpack(m, MEASUREMENTS), hpa._parameters(p),
+                           direct_first=False)
+    return ca.Function("search_only", [s, m, p], [u, diag])
+
+
+def test_the_desired_command_is_taken_when_it_meets_the_bound_else_the_search_decides(model, compiled):
+    """The bound's first test (docs/theory.md, the flywheel bound item 6): the generated step takes
+    ``u_des`` wherever the chord search would (the same command, bit for bit) and, where the search
+    would have moved it, ``u_des`` only if that meets the bound exactly; everywhere else it is the
+    search's command. Points with a low tank and an open lagging valve, where the bound acts."""
+    d = _design(model)
+    gains = hpa.default_gains(model)
+    reference = _search_only_step(model)
+    step = compiled.controller_step.bind()
+    rng = np.random.default_rng(17)
+    counts = {"search took u_des": 0, "search moved it, u_des meets the bound": 0, "search decided": 0}
+    status_of = DIAGNOSTICS.index("status")
+    for _ in range(1500):
+        state, meas = _random_point(rng, d, gains)
+        state["E_f"] = gains["E_min"] + rng.uniform(-0.02, 0.3) * (gains["E_f0"] - gains["E_min"])
+        state["u_valve"] = rng.uniform(-1, 1) * d.u_max
+        s, m, p = _vec(state, STATE), _vec(meas, MEASUREMENTS), _vec(gains, PARAM_NAMES)
+        step.inputs["state"][:], step.inputs["meas"][:], step.inputs["params"][:] = s, m, p
+        out = step()
+        u_new, diag_new = out[0], out[1 + len(STATE):1 + len(STATE) + len(DIAGNOSTICS)]
+        u_ref, diag_ref = (np.asarray(v, float).ravel() for v in reference(s, m, p))
+        u_des = diag_new[DIAGNOSTICS.index("u_des")]
+        ref_status = int(diag_ref[status_of])
+        if u_ref[0] == u_des:
+            assert u_new == u_des
+            counts["search took u_des"] += 1
+        elif u_new == u_des:
+            # moved by the search only because the chord lies above the convex power: the bound held
+            assert ref_status & hpa.BOUND_LIMITED or ref_status & (hpa.DECOUPLED | hpa.INFEASIBLE)
+            assert not int(diag_new[status_of]) & (hpa.BOUND_LIMITED | hpa.DECOUPLED | hpa.INFEASIBLE)
+            counts["search moved it, u_des meets the bound"] += 1
+        else:
+            assert u_new == pytest.approx(u_ref[0], rel=1e-12, abs=1e-15 * d.u_max)
+            assert int(diag_new[status_of]) == ref_status
+            counts["search decided"] += 1
+    assert min(counts.values()) >= 5, counts  # every branch exercised

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: 9553f68ee0b6e83c1e1fcea8ff3473cca6afbc02fa9e4d3864c2f9ad48c01159
+ * generator hash: 7901499dc2bc875fdba19734f92e656752107be7c99af4716b4d1649e2693618
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                 418
- *   controller_step                2014
+ *   controller_step                2075
  *   design_flows                    177
  */
 /* ========================================================================================== */
@@ -292,10 +292,10 @@ int hpa_adb_controller_init(const double *in, double *out);
 /* hpa_adb_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2014 (add 528, mul 487, div 123, sqrt 10, transcendental 53, compare 465, select 348) */
+ *   operations: 2075 (add 544, mul 506, div 124, sqrt 10, transcendental 53, compare 476, select 362) */
 #define HPA_ADB_CONTROLLER_STEP_N_IN 32
 #define HPA_ADB_CONTROLLER_STEP_N_OUT 35
-#define HPA_ADB_CONTROLLER_STEP_N_WORK 168  /* scalar temporaries on the stack */
+#define HPA_ADB_CONTROLLER_STEP_N_WORK 149  /* scalar temporaries on the stack */
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1

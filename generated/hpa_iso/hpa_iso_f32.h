@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     129b7034976557a17450af6305ddf6310e0e8e20b6a3aecd55768df088369040
- * generator hash: 9553f68ee0b6e83c1e1fcea8ff3473cca6afbc02fa9e4d3864c2f9ad48c01159
+ * generator hash: 7901499dc2bc875fdba19734f92e656752107be7c99af4716b4d1649e2693618
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 141
- *   controller_step                1441
+ *   controller_step                1502
  *   design_flows                    163
  */
 /* ========================================================================================== */
@@ -292,10 +292,10 @@ int hpa_iso_f32_controller_init(const float *in, float *out);
 /* hpa_iso_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1441 (add 403, mul 279, div 71, sqrt 6, transcendental 17, compare 369, select 296) */
+ *   operations: 1502 (add 419, mul 298, div 72, sqrt 6, transcendental 17, compare 380, select 310) */
 #define HPA_ISO_F32_CONTROLLER_STEP_N_IN 32
 #define HPA_ISO_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_ISO_F32_CONTROLLER_STEP_N_WORK 149  /* scalar temporaries on the stack */
+#define HPA_ISO_F32_CONTROLLER_STEP_N_WORK 129  /* scalar temporaries on the stack */
 #define HPA_ISO_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ISO_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ISO_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     4fc43b991c9f86a269da7292f90abe5ea5f61129127654cf7b69a50a96780c25
- * generator hash: 9553f68ee0b6e83c1e1fcea8ff3473cca6afbc02fa9e4d3864c2f9ad48c01159
+ * generator hash: 7901499dc2bc875fdba19734f92e656752107be7c99af4716b4d1649e2693618
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                 435
- *   controller_step                2112
+ *   controller_step                2173
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ADB_H
@@ -292,10 +292,10 @@ int hpa_rs_adb_controller_init(const double *in, double *out);
 /* hpa_rs_adb_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2112 (add 536, mul 521, div 131, sqrt 8, transcendental 61, compare 507, select 348) */
+ *   operations: 2173 (add 552, mul 540, div 132, sqrt 8, transcendental 61, compare 518, select 362) */
 #define HPA_RS_ADB_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ADB_CONTROLLER_STEP_N_OUT 35
-#define HPA_RS_ADB_CONTROLLER_STEP_N_WORK 168  /* scalar temporaries on the stack */
+#define HPA_RS_ADB_CONTROLLER_STEP_N_WORK 143  /* scalar temporaries on the stack */
 #define HPA_RS_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_RS_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_RS_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1

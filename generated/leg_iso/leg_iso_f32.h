@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     832ea9e0c3e15815f8a35eafbc6c66db7c3766d3d448e380157301f57191754d
- * generator hash: 9553f68ee0b6e83c1e1fcea8ff3473cca6afbc02fa9e4d3864c2f9ad48c01159
+ * generator hash: 7901499dc2bc875fdba19734f92e656752107be7c99af4716b4d1649e2693618
  * Arithmetic operations per function:
  *   valve_flow_hip                   40
  *   valve_flows_hip                 134
@@ -36,7 +36,7 @@
  *   port_gains_thigh                238
  *   energy_rates_thigh              114
  *   controller_init                 523
- *   controller_step                5619
+ *   controller_step                5729
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_LEG_ISO_F32_H
@@ -591,10 +591,10 @@ int leg_iso_f32_controller_init(const float *in, float *out);
 /* leg_iso_f32_controller_step: one fixed-step update of the passive crawler-leg controller. [R] THEORY §8, §6.2-6.3, §7; tests/test_leg.py
  *   in:  state[45] (mixed), meas[21] (mixed), params[40] (mixed)
  *   out: u[6] (mixed), next_state[45] (mixed), diag[55] (mixed), command[6] (mixed)
- *   operations: 5619 (add 1618, mul 1136, div 279, sqrt 34, transcendental 101, compare 1484, select 967) */
+ *   operations: 5729 (add 1651, mul 1155, div 279, sqrt 34, transcendental 101, compare 1508, select 1001) */
 #define LEG_ISO_F32_CONTROLLER_STEP_N_IN 106
 #define LEG_ISO_F32_CONTROLLER_STEP_N_OUT 112
-#define LEG_ISO_F32_CONTROLLER_STEP_N_WORK 367  /* scalar temporaries on the stack */
+#define LEG_ISO_F32_CONTROLLER_STEP_N_WORK 325  /* scalar temporaries on the stack */
 #define LEG_ISO_F32_CONTROLLER_STEP_IN_STATE 0
 #define LEG_ISO_F32_CONTROLLER_STEP_IN_STATE_QV1 0
 #define LEG_ISO_F32_CONTROLLER_STEP_IN_STATE_QV2 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: 9553f68ee0b6e83c1e1fcea8ff3473cca6afbc02fa9e4d3864c2f9ad48c01159
+ * generator hash: 7901499dc2bc875fdba19734f92e656752107be7c99af4716b4d1649e2693618
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                1045
- *   controller_step                4228
+ *   controller_step                4308
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ADB_F32_H
@@ -307,7 +307,7 @@ int tele_adb_f32_controller_init(const float *in, float *out);
 /* tele_adb_f32_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 4228 (add 1089, mul 970, div 245, sqrt 20, transcendental 131, compare 1094, select 679) */
+ *   operations: 4308 (add 1113, mul 984, div 245, sqrt 20, transcendental 131, compare 1112, select 703) */
 #define TELE_ADB_F32_CONTROLLER_STEP_N_IN 48
 #define TELE_ADB_F32_CONTROLLER_STEP_N_OUT 53
 #define TELE_ADB_F32_CONTROLLER_STEP_N_WORK 128  /* scalar temporaries on the stack */

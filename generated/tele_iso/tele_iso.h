@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     a3dd1251d02f9c3ae24678313ac5728bdcfc0f6ada16fc8aef965e4fa5022515
- * generator hash: 9553f68ee0b6e83c1e1fcea8ff3473cca6afbc02fa9e4d3864c2f9ad48c01159
+ * generator hash: 7901499dc2bc875fdba19734f92e656752107be7c99af4716b4d1649e2693618
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 455
- *   controller_step                3018
+ *   controller_step                3098
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ISO_H
@@ -307,7 +307,7 @@ int tele_iso_controller_init(const double *in, double *out);
 /* tele_iso_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 3018 (add 821, mul 528, div 141, sqrt 12, transcendental 43, compare 898, select 575) */
+ *   operations: 3098 (add 845, mul 542, div 141, sqrt 12, transcendental 43, compare 916, select 599) */
 #define TELE_ISO_CONTROLLER_STEP_N_IN 48
 #define TELE_ISO_CONTROLLER_STEP_N_OUT 53
 #define TELE_ISO_CONTROLLER_STEP_N_WORK 128  /* scalar temporaries on the stack */
