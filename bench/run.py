@@ -151,7 +151,7 @@ class FunctionBench:
     """All methods for one generated function, with their inputs prepared once."""
 
     def __init__(self, compiled_model, model, spec, settings: Settings, harness: ctypes.CDLL,
-                 rng: np.random.Generator, methods: tuple[str, ...] = METHODS):
+                 rng: np.random.Generator, methods: tuple[str, ...] = METHODS, points: np.ndarray | None = None):
         import casadi as ca
 
         from .points import operating_points
@@ -165,7 +165,9 @@ class FunctionBench:
         # vectorised calls of large functions (the plant's 20 unrolled sub-steps) on fewer points
         P, N = settings.n_points, vector_points(settings.n_vector, spec.casadi_function().n_instructions())
         self.n_vector = N
-        self.points = np.ascontiguousarray(operating_points(compiled_model, info, model, P, rng))
+        drawn = operating_points(compiled_model, info, model, P, rng)  # drawn always: the rng stays in step
+        self.points = np.ascontiguousarray(drawn if points is None else points)
+        P = len(self.points)
         self.vector_points = self.points[np.arange(N) % P]
         self.c_out = np.zeros((P, self.n_out))
         self._harness = harness
@@ -646,6 +648,41 @@ def _comparator_spec(model, specs: dict, name: str):
     return _INLINED[model.name][name]
 
 
+CONTROLLER = "controller_step"
+
+
+def closed_loop_points(model_name: str, generated_dir: Path, n: int) -> tuple[np.ndarray | None, str]:
+    """``n`` inputs of ``controller_step`` evenly spaced over every control step of the model's shipped
+    scenarios (bench/controller_counts.py ``closed_loop_inputs``: the state, measurement and gains the
+    controller saw), and what they are; ``(None, why)`` when the model has no scenario."""
+    from .controller_counts import closed_loop_inputs
+
+    try:
+        rows = closed_loop_inputs(model_name, generated_dir)
+    except ValueError:  # no scenario of this model: np.vstack of nothing
+        return None, "operating points (bench/points.py): the model has no shipped scenario"
+    pick = np.unique(np.linspace(0, len(rows) - 1, n).round().astype(int))
+    return (np.ascontiguousarray(rows[pick]),
+            f"closed loop: {len(pick)} of the {len(rows)} control steps of the shipped scenarios, evenly spaced")
+
+
+def m4f_figures(model_name: str, generated_dir: Path) -> dict:
+    """``controller_step`` on QEMU's Cortex-M4F (``pneupass firmware``'s measurement: float32, -Os,
+    the closed-loop golden vectors): instructions per call, mean and slowest, and the firmware's text
+    with its libm; ``{"status": why}`` without the ARM toolchain."""
+    from runtime import firmware
+
+    missing = firmware.missing_tools()
+    if missing:
+        return {"status": "not measured: " + ", ".join(missing) + " missing"}
+    with tempfile.TemporaryDirectory(prefix="pneupass-bench-m4f-") as tmp:
+        report = firmware.firmware_report(model_name, [CONTROLLER], folder=Path(tmp), generated_dir=generated_dir)
+    fn = report["functions"][CONTROLLER]
+    text = firmware.firmware_text(report)
+    return {"status": "ok", "instructions_mean": fn["instructions_per_call"], "instructions_max": fn["instructions_max"],
+            "firmware_text_bytes": sum(text.values()), "firmware_text_parts": text}
+
+
 def run(quick: bool = False, models: list[str] | None = None, only: list[str] | None = None,
         out: Path | None = RESULTS_PATH, log=sys.stderr, with_loop: bool = True,
         with_generate: bool = True, generated_dir: Path | None = None) -> dict:
@@ -695,7 +732,11 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
             light = quick and name not in REQUIRED and not only  # loop functions: C time only in --quick
             methods = ("c", "runtime") if light else METHODS
             t0 = time.perf_counter()
-            b = FunctionBench(compiled, model, _comparator_spec(model, specs, name), settings, harness, rng, methods)
+            points, points_source = None, "operating points (bench/points.py)"
+            if name == CONTROLLER:
+                points, points_source = closed_loop_points(model_name, generated_dir, settings.n_points)
+            b = FunctionBench(compiled, model, _comparator_spec(model, specs, name), settings, harness, rng, methods,
+                              points)
             agreement, nonfinite = b.agreement()
             t1 = time.perf_counter()
             figures, ratios, spread = time_methods(b, settings)
@@ -714,6 +755,7 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
                 "sympy_source": b.sympy_source,
                 "lambdify_build_s": b.lambdify_build_s,
                 "generated_is_current": current,
+                "points": points_source,
                 **({"not_measured": "CasADi VM and lambdify skipped in --quick (loop function)"} if light else {}),
             }
             benches.append(b)
@@ -729,6 +771,10 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
                 results["functions"][f"{model_name}/{b.name}"]["libm_floor"] = libm_floor(
                     compiled, b.symbol, b.points, b.n_in, b.n_out, harness, settings.rounds, settings.block_s)
                 phases[f"{model_name}/{b.name}_floor_s"] = time.perf_counter() - t0
+        if any(b.name == CONTROLLER for b in benches):
+            t0 = time.perf_counter()
+            results["functions"][f"{model_name}/{CONTROLLER}"]["cortex_m4f"] = m4f_figures(model_name, generated_dir)
+            phases[f"{model_name}_m4f_s"] = time.perf_counter() - t0
     model_names = models or _model_names(generated_dir)
     phases["functions_s"] = time.perf_counter() - t_start
     t0 = time.perf_counter()
@@ -843,6 +889,8 @@ def format_table(results: dict) -> str:
                  + (f" (python + import derive.generate alone {_fmt(gen.get('import_s'))} s)" if "import_s" in gen else "")
                  + (f"  ({gen['status']})" if gen.get("status") else ""))
     lines.append("")
+    if controller_rows(results):
+        lines += [format_controllers(results), ""]
     lines.append("targets:")
     for t in results.get("targets", []):
         mark = {True: "met", False: "MISSED", None: "not measurable yet"}[t["met"]]
@@ -859,6 +907,52 @@ def format_table(results: dict) -> str:
                  f"python {m['python']}, numpy {m['numpy']}, sympy {m['sympy']}, casadi {m['casadi']}; "
                  f"{m['bench_wall_s']:.1f} s{' (quick)' if m['quick'] else ''}")
     return "\n".join(lines)
+
+
+def controller_rows(results: dict) -> list[dict]:
+    """One row per model's ``controller_step`` (issue 17's table): the C loop, CasADi's C, the CasADi
+    VM called and mapped, lambdify, x86 and Cortex-M4F instructions."""
+    rows = []
+    for key, r in results["functions"].items():
+        if not key.endswith("/" + CONTROLLER) or r.get("status") != "ok":
+            continue
+        m4f = r.get("cortex_m4f") or {}
+        rows.append({"model": key.split("/")[0], "points": r.get("points"), "c_ns": r["c_ns"],
+                     "casadi_c_ns": r.get("casadi_c_ns"), "casadi_c_over_c": r["ratios"].get("casadi_c_over_c"),
+                     "vm_call_ns": r.get("casadi_vm_call_ns"), "vm_map_ns": r.get("casadi_vm_map_ns"),
+                     "vm_map_over_c": r["ratios"].get("casadi_vm_map_over_c"), "lambdify_ns": r.get("lambdify_ns"),
+                     "x86_instructions": r.get("c_instructions"), "m4f_mean": m4f.get("instructions_mean"),
+                     "m4f_max": m4f.get("instructions_max"), "m4f_text_bytes": m4f.get("firmware_text_bytes"),
+                     "m4f_status": m4f.get("status")})
+    return rows
+
+
+CONTROLLER_COLUMNS = (("model", "model"), ("C ns", "c_ns"), ("CasADi's C ns", "casadi_c_ns"),
+                      ("CasADi's C / C", "casadi_c_over_c"), ("VM call ns", "vm_call_ns"),
+                      ("VM map ns/point", "vm_map_ns"), ("VM map / C", "vm_map_over_c"),
+                      ("lambdify ns", "lambdify_ns"), ("x86 instructions", "x86_instructions"),
+                      ("M4F mean", "m4f_mean"), ("M4F max", "m4f_max"), ("M4F text B", "m4f_text_bytes"))
+
+
+def format_controllers(results: dict, markdown: bool = False) -> str:
+    rows = controller_rows(results)
+    if not rows:
+        return ""
+    cells = [[r[k] if k == "model" else _fmt(r[k]) for _, k in CONTROLLER_COLUMNS] for r in rows]
+    sources = sorted({r["points"] for r in rows if r["points"]})
+    notes = [f"points: {s}" for s in sources] + [f"{r['model']} Cortex-M4F: {r['m4f_status']}" for r in rows
+                                                 if r["m4f_status"] not in (None, "ok")]
+    if markdown:
+        head = "| " + " | ".join(c for c, _ in CONTROLLER_COLUMNS) + " |"
+        rule = "|---|" + "---:|" * (len(CONTROLLER_COLUMNS) - 1)
+        return "\n".join([head, rule] + ["| " + " | ".join(map(str, c)) + " |" for c in cells] + [""] +
+                          [f"- {n}" for n in notes])
+    widths = [max(len(c), *(len(str(row[i])) for row in cells)) for i, (c, _) in enumerate(CONTROLLER_COLUMNS)]
+    lines = ["controller steps (issue 17):",
+             "  ".join(f"{c:<{w}}" if i == 0 else f"{c:>{w}}" for i, ((c, _), w) in enumerate(zip(CONTROLLER_COLUMNS, widths)))]
+    lines += ["  ".join(f"{v:<{w}}" if i == 0 else f"{v:>{w}}" for i, (v, w) in enumerate(zip(map(str, c), widths)))
+              for c in cells]
+    return "\n".join(lines + [f"  {n}" for n in notes])
 
 
 def format_markdown(results: dict) -> str:
@@ -889,6 +983,8 @@ def format_markdown(results: dict) -> str:
     rows += ["", "| generation | s |", "|---|---:|", f"| full, all models | {_fmt(gen.get('full_s'))} |",
              f"| no change | {_fmt(gen.get('nochange_s'))} |",
              f"| Python start + `import derive.generate` alone | {_fmt(gen.get('import_s'))} |"]
+    if controller_rows(results):
+        rows += ["", format_controllers(results, markdown=True)]
     rows += ["", "| target | measured | limit | |", "|---|---:|---:|---|"]
     for t in results.get("targets", []):
         mark = {True: "met", False: "**missed**", None: "not measurable"}[t["met"]]

@@ -343,6 +343,14 @@ def _step_pair(d: Design, s_raw, m_raw, prm):
     move = ca.logic_or(feasible_1, feasible_0)
     u1_cmd, u2_cmd = ca.if_else(move, cmd1, 0.0), ca.if_else(move, cmd2, 0.0)
     limited = ca.logic_and(feasible_1, th_1 > 0)
+    # the stage-2 pair within the bound (the usual step, th = 0): the majorants, the least settings
+    # and both chords are skipped; everything they feed is a select on this one condition (one
+    # ``if``/``else`` in the C; a select with a constant-zero side is not one, hence 1 + limited)
+    direct = p0 <= avail + Fa * xv_dot_mid
+    u1_cmd, u2_cmd = ca.if_else(direct, u1_des, u1_cmd), ca.if_else(direct, u2_des, u2_cmd)
+    beta = ca.if_else(direct, 1.0, beta)
+    limited = ca.if_else(direct, 1.0, 1.0 + limited) > 1.5
+    feasible_0 = ca.if_else(direct, 1.0, feasible_0) != 0  # only read when beta < 1
     mean1, mean2 = (1 - alpha) * u1_cmd + alpha * uv1, (1 - alpha) * u2_cmd + alpha * uv2
     p_x = (ca.if_else(mean1 >= 0, g["1+"], g["1-"]) * mean1 + ca.if_else(mean2 >= 0, g["2+"], g["2-"]) * mean2
            - beta * Fa * xv_dot_mid)

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     abfb67ebcc74dfe04f90366c45b3ec53f100de06fc7c30244c1dd63987b78588
- * generator hash: 7901499dc2bc875fdba19734f92e656752107be7c99af4716b4d1649e2693618
+ * generator hash: baae9c399dd07cd115144ebcad5347fb21038cd099e6f467c2f4cd6aeeb882c9
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                 435
- *   controller_step                2095
+ *   controller_step                2108
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_IM_ADB_H
@@ -299,7 +299,7 @@ int hpa_im_adb_controller_init(const double *in, double *out);
 /* hpa_im_adb_controller_step: one fixed-step update of the passive amplifier on two 3/2 valves, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[14] (mixed), meas[6] (mixed), params[22] (mixed)
  *   out: u[2] (m^2), next_state[14] (mixed), diag[27] (mixed), command[2] (m^2)
- *   operations: 2095 (add 528, mul 515, div 120, sqrt 8, transcendental 61, compare 514, select 349) */
+ *   operations: 2108 (add 534, mul 517, div 120, sqrt 8, transcendental 61, compare 516, select 352) */
 #define HPA_IM_ADB_CONTROLLER_STEP_N_IN 42
 #define HPA_IM_ADB_CONTROLLER_STEP_N_OUT 45
 #define HPA_IM_ADB_CONTROLLER_STEP_N_WORK 155  /* scalar temporaries on the stack */

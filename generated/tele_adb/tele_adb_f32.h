@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: 7901499dc2bc875fdba19734f92e656752107be7c99af4716b4d1649e2693618
+ * generator hash: baae9c399dd07cd115144ebcad5347fb21038cd099e6f467c2f4cd6aeeb882c9
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
