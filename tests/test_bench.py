@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 
 import casadi as ca
 import mpmath
@@ -15,6 +16,7 @@ import pytest
 from bench import run as bench_run
 from bench.points import sample
 from bench.sx_to_sympy import ReverseTranslationError, lambdify, to_casadi, to_sympy
+from conftest import IN_CI, ROOT
 from reference import Reference
 
 ROUND_TRIP_FUNCTIONS = ("valve_flow", "valve_flows", "actuator_force", "chamber_pressure_rate")
@@ -146,3 +148,171 @@ def test_c_loop_matches_python_loop(scenario_name, monkeypatch):
     for name in python.dtype.names:
         assert np.array_equal(python[name], c[name], equal_nan=True), name
     assert np.all(np.isfinite(c["x"]))
+
+
+# ----------------------------------------------------------------------------------------------
+# the floors (bench/floor.py): the census of the executed arithmetic, the kernel, the two floors
+# ----------------------------------------------------------------------------------------------
+needs_callgrind = pytest.mark.skipif(
+    not (shutil.which("valgrind") and shutil.which("objdump") and shutil.which("callgrind_annotate"))
+    and not IN_CI, reason="valgrind or binutils not installed (CI installs them)")
+
+
+@pytest.fixture(scope="module")
+def adiabatic_step():
+    """hpa_adb's double controller_step, its symbol and 8 of the bench's operating points."""
+    from bench.points import operating_points
+    from derive.modelfile import load_model
+    from runtime import load
+
+    compiled = load("hpa_adb")
+    info = compiled.functions["controller_step"].info
+    points = operating_points(compiled, info, load_model(ROOT / "models" / "hpa_adb.toml"), 8,
+                              np.random.default_rng(20140501))
+    return compiled, bench_run.c_symbol(compiled, info), np.ascontiguousarray(points), info
+
+
+def test_classify_reads_objdump_mnemonics():
+    """The classes of a few instructions as `objdump -d -M intel` prints them (zeroing idioms are moves)."""
+    from bench.floor import classify
+
+    cases = {("addsd", "xmm0,QWORD PTR [rip+0x10]"): "add", ("subpd", "xmm1,xmm2"): "add",
+             ("mulsd", "xmm3,xmm4"): "mul", ("divsd", "xmm2,xmm3"): "div", ("sqrtsd", "xmm0,xmm0"): "sqrt",
+             ("minsd", "xmm1,xmm7"): "minmax", ("maxsd", "xmm2,QWORD PTR [rbp+0x8]"): "minmax",
+             ("ucomisd", "xmm0,xmm1"): "compare", ("comisd", "xmm6,xmm0"): "compare",
+             ("cmpltsd", "xmm2,xmm3"): "compare", ("cmpnlesd", "xmm0,xmm5"): "compare",
+             ("andpd", "xmm0,xmm2"): "logic", ("andnpd", "xmm14,xmm10"): "logic", ("orpd", "xmm4,xmm13"): "logic",
+             ("xorpd", "xmm8,XMMWORD PTR [rip+0xf5bb]        # 154f0 <x>"): "logic",
+             ("xorpd", "xmm1,xmm1"): "move", ("pxor", "xmm0,xmm0"): "move", ("blendvpd", "xmm1,xmm2"): "blend",
+             ("cvtsi2sd", "xmm0,eax"): "convert", ("cvttsd2si", "eax,xmm3"): "convert",
+             ("vaddsd", "xmm0,xmm1,xmm2"): "add", ("vxorpd", "xmm0,xmm0,xmm0"): "move",
+             ("movapd", "xmm9,xmm1"): "move", ("movsd", "xmm1,QWORD PTR [r12+0x10]"): "load",
+             ("movsd", "QWORD PTR [rbx],xmm0"): "store", ("movups", "XMMWORD PTR [rbx+0x28],xmm0"): "store",
+             ("unpcklpd", "xmm0,xmm15"): "move", ("push", "r12"): "store", ("pop", "rbx"): "load",
+             ("call", "1050 <exp@plt>"): "branch", ("jbe", "4f70 <f+0x3e20>"): "branch", ("ret", ""): "branch",
+             ("seta", "al"): "integer", ("adc", "eax,0x0"): "integer", ("xor", "eax,eax"): "move",
+             ("lea", "rax,[rdi+0x8]"): "integer", ("cmovne", "eax,edx"): "integer"}
+    assert {k: classify(*k) for k in cases} == cases
+
+
+@needs_callgrind
+def test_census_accounts_for_every_executed_instruction(adiabatic_step, tmp_path):
+    """[R] The class counts and the rest sum to the body's callgrind self cost (callgrind_annotate's
+    figure, read independently), the body, libm and PLT jumps to callgrind's total, and the PLT jumps
+    are one per recorded libm call."""
+    import re
+    import subprocess
+
+    from bench.floor import CLASSES, arithmetic_census, record_calls
+
+    compiled, symbol, points, info = adiabatic_step
+    c = arithmetic_census(compiled, symbol, points, keep=tmp_path)
+    n = len(points)
+    assert c["calls"] == n and c["other_instructions"] == 0
+    counted = sum(c["classes"].values()) + sum(c["rest"].values())
+    assert counted == pytest.approx(c["body_instructions"], rel=1e-12)
+    assert (c["body_instructions"] + c["libm_instructions"] + c["plt_instructions"]) * n == c["callgrind_totals"]
+    # callgrind_annotate's self cost of the step and its helpers (the PLT jumps are added to their call sites)
+    text = subprocess.run(["callgrind_annotate", "--inclusive=no", "--threshold=100",
+                           str(next(tmp_path.glob("cg.out.*")))], capture_output=True, text=True, check=True).stdout
+    names = (symbol, *info["emitted_in"]["double"]["helpers"])
+    own = sum(int(m.group(1).replace(",", "")) for m in re.finditer(r"^\s*([\d,]+) \([^)]*\)\s+\S*?:(\S+) \[(.+)\]$",
+                                                                      text, re.M)
+              if m.group(3) == str(tmp_path / "harness") and m.group(2).split(".")[0] in names)
+    assert own > 0
+    assert counted + c["plt_instructions"] == pytest.approx(own / n, rel=1e-9, abs=1e-9)
+    calls = record_calls(compiled, symbol, points, info["n_out"])
+    assert c["plt_instructions"] == pytest.approx(np.mean([len(seq) for seq, _ in calls]))
+    # the adiabatic step's body does every kind of arithmetic but blends and conversions
+    assert all(c["classes"][k] > 0 for k in CLASSES if k not in ("blend", "convert")), c["classes"]
+    assert c["classes"]["blend"] == 0
+
+
+@needs_callgrind
+def test_throughput_kernel_has_each_class_count():
+    """[R] The kernel's objdump (a count of its own, by mnemonic) and its execution under callgrind
+    show the requested count of every class, beside the libm calls, and its values stay finite and
+    normal."""
+    import ctypes
+    import re
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    from bench.floor import census, census_executable, kernel_inputs, throughput_kernel
+
+    sequence = (0, 1, 0, 2, 3, 0, 1)  # exp log exp expm1 log1p exp log
+    counts = {"add": 97, "mul": 131, "div": 29, "sqrt": 5, "minmax": 24, "compare": 71, "logic": 88, "convert": 3}
+    k = throughput_kernel(sequence, counts)
+    assert k["objdump"]["classes"] == {**dict.fromkeys(("blend",), 0), **counts}
+    text = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(k["library"])], capture_output=True, text=True,
+                          check=True).stdout
+    body = text.split("<pn_throughput>:", 1)[1].split("\n\n", 1)[0]
+    mnemonics = re.findall(r"^\s+[0-9a-f]+:\s+(\S+)", body, re.M)
+    count = {m: mnemonics.count(m) for m in set(mnemonics)}
+
+    def n(*names):
+        return sum(count.get(m, 0) for m in names)
+
+    assert n("addsd", "subsd") == 97 and n("mulsd") == 131 and n("divsd") == 29 and n("sqrtsd") == 5
+    assert n("minsd", "maxsd") == 24 and n("ucomisd", "comisd") == 71 and n("andpd") == 88
+    assert n("cvttsd2si") == 3 and n("addpd", "mulpd", "divpd", "subpd") == 0  # nothing vectorised
+    assert n("call") - 5 == len(sequence)  # the libm calls, and the errno path of each sqrt
+    rows = np.full((3, len(sequence)), 0.75)
+    data = kernel_inputs(k, rows, len(sequence))
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = census_executable([k["source"]], [], "pn_throughput", k["n_in"], k["n_out"], Path(tmp))
+        executed = census(exe, "pn_throughput", data, Path(tmp))
+    assert executed["classes"] == {"blend": 0, **{c: float(v) for c, v in counts.items()}}
+    assert executed["rest"]["branch"] == len(sequence) + 5 + 1  # the calls, the sqrt checks' jumps, ret
+    assert executed["plt_instructions"] == len(sequence)
+    out = np.zeros((3, k["n_out"]))
+    lib = ctypes.CDLL(str(k["library"]))
+    for i in range(3):
+        lib.pn_throughput(data[i].ctypes.data_as(ctypes.c_void_p), out[i].ctypes.data_as(ctypes.c_void_p))
+    values = out[:, :-1]
+    assert np.all(np.isfinite(values)) and np.all((values == 0) | (np.abs(values) >= np.finfo(float).tiny))
+    assert np.allclose(out[:, 0], math.exp(0.75)) and np.allclose(out[:, 1], math.log(0.75))
+
+
+@needs_callgrind
+def test_throughput_floor_is_above_the_libm_floor(adiabatic_step):
+    """[R] On the same points and rounds the throughput floor (libm calls and the executed arithmetic)
+    takes at least the libm replay's time; the kernel does the function's counted arithmetic."""
+    from bench.floor import libm_floor
+
+    compiled, symbol, points, info = adiabatic_step
+    r = libm_floor(compiled, symbol, points, info["n_in"], info["n_out"], bench_run._harness_library(), 5, 0.002)
+    assert r["libm_calls"] > 0 and r["points"] >= 1
+    assert r["throughput_floor_ns"] >= r["floor_ns"] > 0
+    assert r["throughput_ratio"] == pytest.approx(r["c_ns"] / r["throughput_floor_ns"])
+    assert r["ratio"] >= r["throughput_ratio"]
+    assert r["kernel_classes"] == {c: round(v) for c, v in r["classes_per_call"].items()}
+    assert r["kernel_executed_classes_per_call"] == {c: float(v) for c, v in r["kernel_classes"].items()}
+    # the same libm calls on the same arguments: the same libm instructions
+    assert r["kernel_libm_instructions_per_call"] == pytest.approx(r["libm_instructions_per_call"], rel=1e-12)
+
+
+def test_floor_target_uses_the_throughput_ratio():
+    """The issue-17 floor target is C over the throughput floor; the libm-only ratio is shown beside it."""
+    floor = {"floor_ns": 150.0, "c_ns": 525.0, "ratio": 3.5, "libm_calls": 39, "points": 8, "points_total": 32,
+             "throughput_floor_ns": 250.0, "throughput_ratio": 2.1, "classes_per_call": {"add": 210.0, "mul": 306.0},
+             "rest_per_call": {"move": 380.0, "load": 540.0, "store": 318.0, "branch": 213.0, "integer": 174.0}}
+    ratios = {"casadi_c_over_c": 2.5, "casadi_vm_map_over_c": 15.0, "lambdify_over_c": 3000.0}
+    row = {"status": "ok", "ratios": ratios, "libm_floor": floor, "c_instructions": 4600.0,
+           **{f"{m}_ns": 500.0 for m in bench_run.METHODS}}
+    results = {"functions": {"hpa_adb/controller_step": row},
+               "machine": {"family": {"hpa_adb": "amplifier"}, "design_process": {"hpa_adb": "adiabatic"},
+                           "cpu": "x", "cores": 2, "load_average_start": [0.5], "load_average_end": [0.5],
+                           "compiler": "gcc", "c_flags": "-O2", "python": "3", "numpy": "2", "sympy": "1",
+                           "casadi": "3", "bench_wall_s": 1.0, "quick": True}}
+    rows = {t["target"]: t for t in bench_run.check_targets(results)}
+    row = rows["hpa_adb/controller_step: C over its throughput floor (libm calls and executed arithmetic, "
+               "no dependencies)"]
+    assert row["measured"] == 2.1 and row["limit"] == 1.5 and row["met"] is False
+    assert not any("libm throughput floor" in t for t in rows)
+    markdown = bench_run.format_markdown({**results, "targets": list(rows.values())})
+    assert "| C / libm floor | throughput floor ns | C / throughput floor |" in markdown
+    assert "| hpa_adb/controller_step | 8/32 | 525 | 39 | 150 | 3.5 | 250 | 2.1 | 210 | 306 |" in markdown
+    table = bench_run.format_table({**results, "targets": list(rows.values())})
+    assert "C / libm floor 3.5 (reported); throughput floor 250 ns, C / throughput floor 2.1 (target <= 1.5)" in table
