@@ -12,8 +12,8 @@ copied; THEORY §6). What differs:
 
 **5/3 valve** (``valve.kind = "5/3"``): hpa.py's stage 2 and bound, with ``Ps_hat``.
 
-**Adiabatic root**: 4 Newton steps (THEORY §6.2) where hpa.py takes 5, to keep the adiabatic
-controllers inside the 16 KB firmware text budget (:data:`ROOT_ITERATIONS`).
+**Adiabatic root**: hpa.py's (``hpa.Design.offset``: 3 Halley steps from the Padé start, the later
+ones only while the root still moves; proven over hpa.py's wider envelope, which holds this one).
 
 **Two 3/2 valves** (``valve.kind = "3/2 pair"``, ``u = (u1, u2)``, ``u_i > 0`` supply -> ``i``,
 ``u_i < 0`` ``i`` -> ambient), THEORY §9 with the adiabatic design as in §6::
@@ -58,7 +58,7 @@ import math
 
 import casadi as ca
 
-from . import command, equilibrium, hpa
+from . import command, hpa
 from .hpa import (BAD_MEASUREMENT, BIG, BOUND_LIMITED, CORRUPTED_STATE, DECOUPLED, GAM_FLOOR, INFEASIBLE,
                   PARAMETER_CLAMPED, REINIT_MARKER, SATURATED, STATUS_BITS, TANK_FULL, _actuator_energy,
                   _command_function, _committed_power, _components, _safe_measurements, _stage1, _state_ok,
@@ -120,11 +120,6 @@ def ranges(model) -> dict[str, tuple[float, float]]:
     return {**hpa.PARAM_RANGES, **(PAIR_RANGES if is_pair(model) else {})}
 
 
-# Newton steps of the adiabatic root: THEORY §6.2's 4 (1e-16 m over 1.02-6 bar, +-300 N), not hpa.py's 5
-# (sized for 0.8-6.5 bar, 600 N): the fifth costs 144 operations, and the adiabatic controller's text
-# is at the firmware budget (docs/theory.md "The bound over two valves");
-# tests/test_metering.py::test_root_with_four_newton_steps_*
-ROOT_ITERATIONS = 4
 
 
 class Design(hpa.Design):
@@ -135,10 +130,6 @@ class Design(hpa.Design):
         self.Ps_nominal = self.Ps
         self.pair = is_pair(model)
 
-    def offset(self, x, P1, P2, G):
-        """hpa.py's ``delta = x_d - x`` with :data:`ROOT_ITERATIONS` Newton steps (adiabatic)."""
-        return equilibrium.equilibrium_offset(x, P1, P2, G, self.cyl, self.process, self.gas,
-                                              iterations=ROOT_ITERATIONS)
 
 
 def _parameters(vec, model):

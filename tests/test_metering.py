@@ -52,7 +52,7 @@ def _call(compiled, model, state, meas, gains):
 def test_five_three_law_is_the_amplifier_with_the_measured_supply(name):
     """At ``Ps_hat`` = the model's 6 bar the metering 5/3 controller is hpa.py's amplifier: exactly
     (same valve command, state and diagnostics) on the isothermal design, to the root's accuracy on
-    the adiabatic one (4 Newton steps here, 5 in hpa.py); at another ``Ps_hat`` every unsaturated
+    the adiabatic one (hpa.py's root, its accumulated rounding); at another ``Ps_hat`` every unsaturated
     command differs (each branch of the 5/3 valve has one supply path)."""
     model = _model(name)
     c, ref = load(name, "double"), load(FIVE_THREE[name], "double")
@@ -288,8 +288,8 @@ def test_docs_list_the_metering_keys():
 
 
 @pytest.mark.parametrize("name", ["hpa_im_adb", "hpa_rs_adb"])
-def test_root_with_four_newton_steps_satisfies_the_force_balance(name):
-    """The offset delta of the adiabatic metering controllers (4 Newton steps, THEORY §6.2) puts the
+def test_adiabatic_root_satisfies_the_force_balance(name):
+    """The offset delta of the adiabatic metering controllers (hpa.py's root, THEORY §6.2) puts the
     actuator at Fad: over 1.02-6 bar, |Fad| <= 300 N and the stroke, to 1e-12 of the chamber forces."""
     model = _model(name)
     c = load(name, "double")

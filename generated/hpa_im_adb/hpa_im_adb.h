@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     abfb67ebcc74dfe04f90366c45b3ec53f100de06fc7c30244c1dd63987b78588
- * generator hash: baae9c399dd07cd115144ebcad5347fb21038cd099e6f467c2f4cd6aeeb882c9
+ * generator hash: b4376475e5323ab4da799c8bba050d4f36a5c9125ad7acf5cdec18983fede8e9
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      934
  *   energy_rates                    817
- *   controller_init                 435
- *   controller_step                2108
+ *   controller_init                 418
+ *   controller_step                2066
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_IM_ADB_H
@@ -245,10 +245,10 @@ int hpa_im_adb_energy_rates(const double *in, double *out);
 /* hpa_im_adb_controller_init: initial controller state from the first measurement. [R] THEORY §6.3, §9; tests/test_metering.py
  *   in:  meas[6] (mixed), params[22] (mixed)
  *   out: state[14] (mixed)
- *   operations: 435 (add 111, mul 141, div 39, sqrt 1, transcendental 22, compare 76, select 45) */
+ *   operations: 418 (add 109, mul 127, div 35, sqrt 2, transcendental 18, compare 80, select 47) */
 #define HPA_IM_ADB_CONTROLLER_INIT_N_IN 28
 #define HPA_IM_ADB_CONTROLLER_INIT_N_OUT 14
-#define HPA_IM_ADB_CONTROLLER_INIT_N_WORK 34  /* scalar temporaries on the stack */
+#define HPA_IM_ADB_CONTROLLER_INIT_N_WORK 33  /* scalar temporaries on the stack */
 #define HPA_IM_ADB_CONTROLLER_INIT_IN_MEAS 0
 #define HPA_IM_ADB_CONTROLLER_INIT_IN_MEAS_X 0
 #define HPA_IM_ADB_CONTROLLER_INIT_IN_MEAS_XDOT 1
@@ -299,10 +299,10 @@ int hpa_im_adb_controller_init(const double *in, double *out);
 /* hpa_im_adb_controller_step: one fixed-step update of the passive amplifier on two 3/2 valves, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[14] (mixed), meas[6] (mixed), params[22] (mixed)
  *   out: u[2] (m^2), next_state[14] (mixed), diag[27] (mixed), command[2] (m^2)
- *   operations: 2108 (add 534, mul 517, div 120, sqrt 8, transcendental 61, compare 516, select 352) */
+ *   operations: 2066 (add 528, mul 483, div 112, sqrt 10, transcendental 53, compare 524, select 356) */
 #define HPA_IM_ADB_CONTROLLER_STEP_N_IN 42
 #define HPA_IM_ADB_CONTROLLER_STEP_N_OUT 45
-#define HPA_IM_ADB_CONTROLLER_STEP_N_WORK 155  /* scalar temporaries on the stack */
+#define HPA_IM_ADB_CONTROLLER_STEP_N_WORK 160  /* scalar temporaries on the stack */
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1

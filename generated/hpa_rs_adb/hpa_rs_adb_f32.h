@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     4fc43b991c9f86a269da7292f90abe5ea5f61129127654cf7b69a50a96780c25
- * generator hash: baae9c399dd07cd115144ebcad5347fb21038cd099e6f467c2f4cd6aeeb882c9
+ * generator hash: b4376475e5323ab4da799c8bba050d4f36a5c9125ad7acf5cdec18983fede8e9
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      934
  *   energy_rates                    817
- *   controller_init                 435
- *   controller_step                2173
+ *   controller_init                 418
+ *   controller_step                2131
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ADB_F32_H
@@ -247,10 +247,10 @@ int hpa_rs_adb_f32_energy_rates(const float *in, float *out);
 /* hpa_rs_adb_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3, §9; tests/test_metering.py
  *   in:  meas[6] (mixed), params[16] (mixed)
  *   out: state[11] (mixed)
- *   operations: 435 (add 111, mul 141, div 39, sqrt 1, transcendental 22, compare 76, select 45) */
+ *   operations: 418 (add 109, mul 127, div 35, sqrt 2, transcendental 18, compare 80, select 47) */
 #define HPA_RS_ADB_F32_CONTROLLER_INIT_N_IN 22
 #define HPA_RS_ADB_F32_CONTROLLER_INIT_N_OUT 11
-#define HPA_RS_ADB_F32_CONTROLLER_INIT_N_WORK 33  /* scalar temporaries on the stack */
+#define HPA_RS_ADB_F32_CONTROLLER_INIT_N_WORK 32  /* scalar temporaries on the stack */
 #define HPA_RS_ADB_F32_CONTROLLER_INIT_IN_MEAS 0
 #define HPA_RS_ADB_F32_CONTROLLER_INIT_IN_MEAS_X 0
 #define HPA_RS_ADB_F32_CONTROLLER_INIT_IN_MEAS_XDOT 1
@@ -292,10 +292,10 @@ int hpa_rs_adb_f32_controller_init(const float *in, float *out);
 /* hpa_rs_adb_f32_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2173 (add 552, mul 540, div 132, sqrt 8, transcendental 61, compare 518, select 362) */
+ *   operations: 2131 (add 546, mul 506, div 124, sqrt 10, transcendental 53, compare 526, select 366) */
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_RS_ADB_F32_CONTROLLER_STEP_N_WORK 143  /* scalar temporaries on the stack */
+#define HPA_RS_ADB_F32_CONTROLLER_STEP_N_WORK 148  /* scalar temporaries on the stack */
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1
