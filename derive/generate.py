@@ -31,12 +31,19 @@ MODELS_DIR = PROJECT_ROOT / "models"
 GENERATED_DIR = PROJECT_ROOT / "generated"
 
 
+_SOURCES_CACHE: dict[tuple, list[Path]] = {}
+
+
 def generator_sources() -> list[Path]:
     """The ``derive/*.py`` files generation depends on: this module, the catalog and, transitively,
     every ``derive`` module they import (found from the import statements, so the set does not
-    depend on what else a process happened to import)."""
+    depend on what else a process happened to import). Parsed once per state of derive/ (names,
+    sizes, modification times): a no-change ``pneupass generate`` asks for it once per model."""
     import ast
 
+    key = tuple((p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in sorted(DERIVE_DIR.glob("*.py")))
+    if key in _SOURCES_CACHE:
+        return list(_SOURCES_CACHE[key])
     todo, seen = ["generate", "catalog", "__init__"], set()
     while todo:
         name = todo.pop()
@@ -47,7 +54,9 @@ def generator_sources() -> list[Path]:
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and node.level == 1:
                 todo.extend([node.module] if node.module else [a.name for a in node.names])
-    return sorted(DERIVE_DIR / f"{n}.py" for n in seen)
+    _SOURCES_CACHE.clear()
+    _SOURCES_CACHE[key] = out = sorted(DERIVE_DIR / f"{n}.py" for n in seen)
+    return list(out)
 
 
 def generator_hash() -> str:
@@ -257,26 +266,54 @@ def write_atomically(files: dict[str, bytes], outdir: Path) -> None:
             shutil.rmtree(tmp)
 
 
+def _render_one(path: Path) -> tuple[str, dict[str, bytes], float]:
+    t0 = time.perf_counter()
+    model = load_model(path)
+    return model.name, render(model), time.perf_counter() - t0
+
+
+def _render_cost(model: Model) -> int:
+    """Rough rendering time rank, the slowest first so the pool's last model is a short one (a leg's
+    sympy Lagrangian takes ~25 s, a teleoperator ~10 s, an amplifier ~8 s)."""
+    return {"leg": 0, "teleoperation": 1}.get(model.family, 2)
+
+
 def generate(names: list[str] | None = None, outroot: Path = GENERATED_DIR, force: bool = False,
-             log=sys.stderr) -> list[tuple[str, str, float]]:
+             log=sys.stderr, jobs: int | None = None) -> list[tuple[str, str, float]]:
     """Regenerate the named models (all by default) whose hash changed; return (model, action, seconds).
 
-    Every model file is validated before anything is written.
+    Every model file is validated before anything is written. Stale models are rendered in ``jobs``
+    processes (default: one per core), each written (atomically) as soon as it is done.
     """
-    models = [load_model(p) for p in model_paths(names)]
-    done = []
-    for model in models:
-        outdir = Path(outroot) / model.name
+    models = [(p, load_model(p)) for p in model_paths(names)]
+    done, stale = [], []
+    for path, model in models:
         t0 = time.perf_counter()
-        if not force and is_current(model, outdir):
+        if not force and is_current(model, Path(outroot) / model.name):
             done.append((model.name, "up to date", time.perf_counter() - t0))
             print(f"pneupass: {model.name}: up to date (model {model.short_hash()})", file=log)
-            continue
-        print(f"pneupass: {model.name}: generating ...", file=log, flush=True)
-        write_atomically(render(model), outdir)
-        dt = time.perf_counter() - t0
-        done.append((model.name, "generated", dt))
-        print(f"pneupass: {model.name}: generated in {dt:.1f} s -> {outdir}", file=log)
+        else:
+            stale.append((path, model))
+    stale.sort(key=lambda pm: _render_cost(pm[1]))
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(stale) or 1))
+
+    def written(name: str, files: dict[str, bytes], seconds: float) -> None:
+        outdir = Path(outroot) / name
+        write_atomically(files, outdir)
+        done.append((name, "generated", seconds))
+        print(f"pneupass: {name}: generated in {seconds:.1f} s -> {outdir}", file=log, flush=True)
+
+    if jobs == 1:
+        for path, model in stale:
+            print(f"pneupass: {model.name}: generating ...", file=log, flush=True)
+            written(*_render_one(path))
+        return done
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    print(f"pneupass: generating {', '.join(m.name for _, m in stale)} in {jobs} processes ...", file=log, flush=True)
+    with ProcessPoolExecutor(jobs) as pool:
+        for future in as_completed([pool.submit(_render_one, path) for path, _ in stale]):
+            written(*future.result())
     return done
 
 
@@ -305,8 +342,8 @@ def check(names: list[str] | None = None, outroot: Path = GENERATED_DIR, log=sys
     Models are rendered in ``jobs`` processes (default: one per core), as each is independent;
     every model file is validated first, so a bad one fails before any rendering."""
     paths = model_paths(names)
-    for p in paths:
-        load_model(p)
+    costs = {p: _render_cost(load_model(p)) for p in paths}
+    paths.sort(key=costs.get)  # the slowest first (the results are printed in this order)
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(paths)))
     if jobs == 1:
         results = [_check_one(p, outroot) for p in paths]

@@ -36,7 +36,7 @@ def _cmd_generate(args) -> int:
     from derive.modelfile import ModelError
 
     try:
-        generate(args.models or None, force=args.force)
+        generate(args.models or None, force=args.force, jobs=args.jobs)
     except ModelError as exc:
         return _fail(str(exc))
     return 0
@@ -331,6 +331,7 @@ def build_parser() -> argparse.ArgumentParser:
     g = sub.add_parser("generate", help="regenerate the C of models whose hash changed")
     g.add_argument("models", nargs="*", help="model names or paths (default: every models/*.toml)")
     g.add_argument("--force", action="store_true", help="regenerate even when up to date")
+    g.add_argument("--jobs", type=int, help="processes rendering models side by side (default: one per core)")
     g.set_defaults(run=_cmd_generate)
     c = sub.add_parser("check-generated", help="fail if generated/ differs from a fresh regeneration")
     c.add_argument("models", nargs="*")

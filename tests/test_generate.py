@@ -80,3 +80,20 @@ def test_manifest_lists_functions_with_units_shapes_and_file_hashes(model_name):
     for f in manifest["functions"]:
         for port in f["inputs"] + f["outputs"]:
             assert port["unit"] and port["shape"][1] == 1 and port["shape"][0] >= 1
+
+
+def test_the_generator_hash_follows_an_edit_of_derive_within_one_process(tmp_path, monkeypatch):
+    """generator_sources is parsed once per state of derive/ (a no-change ``pneupass generate``
+    asks for it once per model); an edit, even one that keeps the size, must still change the hash."""
+    copy = tmp_path / "derive"
+    shutil.copytree(gen.DERIVE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(gen, "DERIVE_DIR", copy)
+    before = gen.generator_hash()
+    assert gen.generator_hash() == before
+    valve = copy / "valve.py"
+    text = valve.read_text()
+    i = text.index("\"\"\"") + 3
+    valve.write_text(text[:i] + ("X" if text[i] != "X" else "Y") + text[i + 1:])  # same size
+    os.utime(valve, ns=(valve.stat().st_atime_ns, valve.stat().st_mtime_ns + 1_000_000))
+    assert gen.generator_hash() != before
+    assert copy / "valve.py" in gen.generator_sources()

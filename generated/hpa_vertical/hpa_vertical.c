@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: b4376475e5323ab4da799c8bba050d4f36a5c9125ad7acf5cdec18983fede8e9
+ * generator hash: bca234c0c9facf3d1df159193c0fcb2abd30866fc40ddd6ae956ac853b89d2db
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     832ea9e0c3e15815f8a35eafbc6c66db7c3766d3d448e380157301f57191754d
- * generator hash: b4376475e5323ab4da799c8bba050d4f36a5c9125ad7acf5cdec18983fede8e9
+ * generator hash: bca234c0c9facf3d1df159193c0fcb2abd30866fc40ddd6ae956ac853b89d2db
  * Arithmetic operations per function:
  *   plant_step                   175006
  *   plant_init                      368

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_plate4.toml; edit that file or derive/ and run `make generate`.
  * model hash:     aa955e07a77d18fd0b19dcb4f8cd9b7af95e59e3c255f3590e88443d3f8b4dd0
- * generator hash: b4376475e5323ab4da799c8bba050d4f36a5c9125ad7acf5cdec18983fede8e9
+ * generator hash: bca234c0c9facf3d1df159193c0fcb2abd30866fc40ddd6ae956ac853b89d2db
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
