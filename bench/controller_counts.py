@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .run import HARNESS_C, _comparator_spec, _harness_library, c_symbol, casadi_c_library
+from .run import _comparator_spec, _harness_library, c_symbol, casadi_c_library
 
 SEED = 20140501  # bench.run's
 
@@ -65,7 +65,7 @@ def bench_points(model_name: str, generated_dir: Path | None = None) -> np.ndarr
 
 def instructions(model_name: str, inputs: dict[str, np.ndarray], generated_dir: Path) -> dict[str, float]:
     """Callgrind instructions per call of the double ``controller_step`` on each input set."""
-    from runtime.build import HOST_FLAGS, compiler
+    from .floor import census_executable
 
     folder = generated_dir / model_name
     manifest = json.loads((folder / "manifest.json").read_text())
@@ -74,18 +74,8 @@ def instructions(model_name: str, inputs: dict[str, np.ndarray], generated_dir: 
     out = {}
     with tempfile.TemporaryDirectory(prefix="pneupass-counts-") as tmp:
         tmp = Path(tmp)
-        (tmp / "table.c").write_text(
-            "typedef int (*pneupass_function)(const double *in, double *out);\n"
-            "struct pneupass_bench_entry { const char *name; pneupass_function fn; int n_in; int n_out; };\n"
-            f"int {symbol}(const double *in, double *out);\n"
-            "extern const struct pneupass_bench_entry PNEUPASS_BENCH_TABLE[];\n"
-            "const struct pneupass_bench_entry PNEUPASS_BENCH_TABLE[] = {"
-            f'{{"controller_step", {symbol}, {info["n_in"]}, {info["n_out"]}}}, {{0, 0, 0, 0}}}};\n')
-        exe = tmp / "harness"
-        flags = [f for f in HOST_FLAGS if f != "-fPIC"]
-        subprocess.run([compiler(), *flags, "-DPNEUPASS_BENCH_MAIN", "-DPNEUPASS_HAVE_CALLGRIND", f"-I{folder}",
-                        str(HARNESS_C), str(tmp / "table.c"), str(folder / manifest["flavours"]["double"]["c"]),
-                        "-o", str(exe), "-lm", "-Wl,-z,now"], check=True, capture_output=True, text=True)
+        exe = census_executable([folder / manifest["flavours"]["double"]["c"]], [folder], symbol, info["n_in"],
+                                info["n_out"], tmp, name="controller_step")
         for kind, points in inputs.items():
             path = tmp / f"{kind}.bin"
             points.astype("<f8").tofile(path)

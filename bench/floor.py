@@ -252,9 +252,9 @@ def callgrind_costs(dump: Path) -> tuple[dict[tuple[str, int], int], dict[tuple[
 
 
 def census_executable(sources: list[Path], include_dirs: list[Path], symbol: str, n_in: int, n_out: int,
-                      folder: Path) -> Path:
+                      folder: Path, name: str = "f") -> Path:
     """``bench/harness.c`` and ``sources`` (the runtime's flags without ``-fPIC``, ``-z now``) built in
-    ``folder`` as an executable whose table holds ``symbol`` under the name ``f``."""
+    ``folder`` as an executable whose table holds ``symbol`` under ``name``."""
     from runtime.build import HOST_FLAGS, compiler
 
     from .run import HARNESS_C
@@ -265,7 +265,7 @@ def census_executable(sources: list[Path], include_dirs: list[Path], symbol: str
         f"int {symbol}(const double *in, double *out);\n"
         "extern const struct pneupass_bench_entry PNEUPASS_BENCH_TABLE[];\n"
         "const struct pneupass_bench_entry PNEUPASS_BENCH_TABLE[] = {"
-        f'{{"f", {symbol}, {n_in}, {n_out}}}, {{0, 0, 0, 0}}}};\n')
+        f'{{"{name}", {symbol}, {n_in}, {n_out}}}, {{0, 0, 0, 0}}}};\n')
     exe = folder / "harness"
     flags = [f for f in HOST_FLAGS if f != "-fPIC"]
     subprocess.run([compiler(), *flags, "-DPNEUPASS_BENCH_MAIN", "-DPNEUPASS_HAVE_CALLGRIND",
