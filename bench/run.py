@@ -1041,7 +1041,7 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
 
     p = argparse.ArgumentParser(prog="pneupass bench", description=__doc__.splitlines()[0])
-    p.add_argument("--quick", action="store_true", help="fewer rounds and points (under 60 s)")
+    p.add_argument("--quick", action="store_true", help="fewer rounds and points (about 7 min for the 13 models here)")
     p.add_argument("--out", default=str(RESULTS_PATH), help="results JSON (default bench/results.json)")
     p.add_argument("--model", action="append", help="only this model (repeatable)")
     p.add_argument("--function", action="append", help="only this function (repeatable)")

@@ -376,7 +376,7 @@ def build_parser() -> argparse.ArgumentParser:
     fw.add_argument("--opt", default="s", choices=("s", "2", "3"), help="gcc -O level (default s)")
     fw.set_defaults(run=_cmd_firmware)
     b = sub.add_parser("bench", help="benchmark the generated C against the runtime, CasADi and lambdify")
-    b.add_argument("--quick", action="store_true", help="fewer rounds and points; under 60 s")
+    b.add_argument("--quick", action="store_true", help="fewer rounds and points; about 7 min for the 13 models here")
     b.add_argument("--out", help="results JSON (default bench/results.json)")
     b.add_argument("--model", action="append", help="only this model (repeatable)")
     b.add_argument("--function", action="append", help="only this function (repeatable)")
