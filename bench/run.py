@@ -925,10 +925,9 @@ def format_table(results: dict) -> str:
         rel = ">=" if "at_least" in t else "<="
         lines.append(f"  {t['target']:<62} {_fmt(t['measured']):>9} {rel} {_fmt(t['limit']):<6} {mark}")
     if any(t["met"] is False for t in results.get("targets", [])):
-        lines.append("  a missed target's measured cause and what would fix it: docs/performance.md, "
-                     "'Where the time goes' (the controller steps: the body's guards and the dependent chain of "
-                     "the adiabatic roots' libm calls, against a floor of the libm calls and the executed "
-                     "arithmetic)")
+        lines.append("  a missed target's measured cause and what would fix it: docs/performance.md, issue 17's "
+                     "third round (the controller steps run at about 3.5 instructions per cycle; above the "
+                     "throughput floor is the body's non-arithmetic work, so only fewer instructions close it)")
     m = results["machine"]
     lines.append("")
     lines.append(f"machine: {m['cpu']}, {m['cores']} cores, load {m['load_average_start'][0]:.2f} -> "
