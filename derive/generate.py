@@ -312,8 +312,14 @@ def generate(names: list[str] | None = None, outroot: Path = GENERATED_DIR, forc
 
     print(f"pneupass: generating {', '.join(m.name for _, m in stale)} in {jobs} processes ...", file=log, flush=True)
     with ProcessPoolExecutor(jobs) as pool:
-        for future in as_completed([pool.submit(_render_one, path) for path, _ in stale]):
-            written(*future.result())
+        futures = [pool.submit(_render_one, path) for path, _ in stale]
+        try:
+            for future in as_completed(futures):
+                written(*future.result())
+        except BaseException:  # a failed render (or Ctrl-C): the models not yet started are not rendered
+            for f in futures:
+                f.cancel()
+            raise
     return done
 
 

@@ -127,6 +127,35 @@ def test_quick_benchmark_end_to_end(tmp_path):
     assert "hpa_iso/valve_flow" in bench_run.format_table(results)
 
 
+def test_controller_step_is_benched_on_its_closed_loop_with_its_cortex_m4f_figures(tmp_path):
+    """controller_step's points are rows of the shipped scenarios' closed loops (evenly spaced), its row
+    carries the M4F measurement of ``pneupass firmware``, and the controller table shows both."""
+    from bench.controller_counts import closed_loop_inputs
+    from runtime import firmware as fw
+    from runtime.paths import GENERATED_DIR
+
+    rows = closed_loop_inputs("hpa_iso", GENERATED_DIR)
+    points, source = bench_run.closed_loop_points("hpa_iso", GENERATED_DIR, 32)
+    assert points.shape == (32, rows.shape[1]) and source.startswith(f"closed loop: 32 of the {len(rows)} ")
+    assert np.array_equal(points[0], rows[0]) and np.array_equal(points[-1], rows[-1])
+    assert all((rows == p).all(axis=1).any() for p in points)  # every point is a step the controller saw
+    results = bench_run.run(quick=True, models=["hpa_iso"], only=["controller_step"], out=tmp_path / "r.json",
+                            with_loop=False, with_generate=False)
+    row = results["functions"]["hpa_iso/controller_step"]
+    assert row["points"] == source
+    m4f = row["cortex_m4f"]
+    if fw.missing_tools():
+        assert m4f["status"].startswith("not measured") and not IN_CI, m4f
+    else:
+        assert m4f["status"] == "ok"
+        assert 0 < m4f["instructions_mean"] <= m4f["instructions_max"]
+        assert m4f["firmware_text_bytes"] == sum(m4f["firmware_text_parts"].values()) > 0
+    (table_row, ) = bench_run.controller_rows(results)
+    assert table_row["model"] == "hpa_iso" and table_row["x86_instructions"] == row["c_instructions"]
+    table = bench_run.format_controllers(results, markdown=True)
+    assert table.count("\n| hpa_iso |") == 1 and source in table
+
+
 @pytest.mark.parametrize("scenario_name", ("hpa_iso_free", "hpa_adb_wall", "random adb resist, 2 plant calls"))
 def test_c_loop_matches_python_loop(scenario_name, monkeypatch):
     """runtime/closed_loop.c runs simulate's steps with the same operations: the logs are identical bit for bit."""
