@@ -550,10 +550,13 @@ def _tools() -> bool:
 
 
 def libm_floor(compiled_model, symbol: str, points: np.ndarray, n_in: int, n_out: int, harness,
-               rounds: int, block_s: float) -> dict:
+               rounds: int, block_s: float, casadi_function=None, latencies: dict[str, float] | None = None) -> dict:
     """The two floors of ``symbol`` on ``points`` (see the module doc) and the function's time beside
     them: the libm replay (``floor_ns``, ``ratio``) and the throughput kernel (``throughput_floor_ns``,
-    ``throughput_ratio``; None without valgrind and objdump), timed in the same rounds."""
+    ``throughput_ratio``; None without valgrind and objdump), timed in the same rounds. With the
+    ``casadi_function`` and the measured ``latencies`` (bench/latency.py), also its latency floor on
+    the same points (``latency_floor_ns``, ``latency_ratio``) and the function's time over the larger
+    of the throughput and latency floors (``bound_ratio``)."""
     from runtime.build import compile_shared
 
     calls = record_calls(compiled_model, symbol, points, n_out)
@@ -624,6 +627,13 @@ def libm_floor(compiled_model, symbol: str, points: np.ndarray, n_in: int, n_out
             result["throughput_status"] = "the kernel's values are not all finite and normal: not a floor"
             throughput = None
     by_function = collections.Counter(RECORDED[k] for k in sequence)
+    if casadi_function is not None and latencies is not None:
+        from .latency import latency_floor
+
+        result.update(latency_floor(casadi_function, step_in, latencies))
+        result["latency_ratio"] = best["step"] / result["latency_floor_ns"]
+        if throughput:
+            result["bound_ratio"] = best["step"] / max(throughput, result["latency_floor_ns"])
     return {
         "floor_ns": best["floor"], "c_ns": best["step"], "ratio": best["step"] / best["floor"],
         "libm_calls": len(sequence), "by_function": dict(sorted(by_function.items())),

@@ -711,6 +711,7 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
     rng = np.random.default_rng(20140501)
     results["machine"]["generated_dir"] = str(generated_dir)
     phases: dict[str, float] = {}
+    latencies = None  # bench/latency.py, measured once per run at the first floor
     for model_name in models or _model_names(generated_dir):
         model = load_model(MODELS_DIR / f"{model_name}.toml")
         compiled = load(model_name, generated_dir=generated_dir)
@@ -771,10 +772,14 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
             results["functions"][f"{model_name}/{b.name}"]["c_instructions"] = counts.get(b.name)
             if b.name in FLOOR_FUNCTIONS:  # the libm and throughput floors (bench/floor.py)
                 from .floor import libm_floor
+                from .latency import measure_latencies
 
                 t0 = time.perf_counter()
+                if latencies is None:
+                    latencies = measure_latencies()
                 results["functions"][f"{model_name}/{b.name}"]["libm_floor"] = libm_floor(
-                    compiled, b.symbol, b.points, b.n_in, b.n_out, harness, settings.rounds, settings.block_s)
+                    compiled, b.symbol, b.points, b.n_in, b.n_out, harness, settings.rounds, settings.block_s,
+                    b.casadi, latencies)
                 phases[f"{model_name}/{b.name}_floor_s"] = time.perf_counter() - t0
         if any(b.name == CONTROLLER for b in benches):
             t0 = time.perf_counter()
@@ -895,6 +900,10 @@ def format_table(results: dict) -> str:
                          f"(reported); throughput floor {_fmt(f.get('throughput_floor_ns'))} ns, "
                          f"C / throughput floor {_fmt(f.get('throughput_ratio'))} (target <= 1.5)"
                          + (f" ({f['throughput_status']})" if f.get("throughput_status") else ""))
+            if f.get("latency_floor_ns") is not None:
+                lines.append(f"    latency floor (bench/latency.py, critical path) {_fmt(f['latency_floor_ns'])} ns, "
+                             f"C / latency floor {_fmt(f['latency_ratio'])}; C / the larger floor "
+                             f"{_fmt(f.get('bound_ratio'))} (reported)")
             if f.get("classes_per_call"):
                 lines.append("    executed per call: " + ", ".join(
                     f"{c} {_fmt(v)}" for c, v in f["classes_per_call"].items() if v) + "; rest " + ", ".join(
@@ -926,8 +935,9 @@ def format_table(results: dict) -> str:
         lines.append(f"  {t['target']:<62} {_fmt(t['measured']):>9} {rel} {_fmt(t['limit']):<6} {mark}")
     if any(t["met"] is False for t in results.get("targets", [])):
         lines.append("  a missed target's measured cause and what would fix it: docs/performance.md, issue 17's "
-                     "third round (the controller steps run at about 3.5 instructions per cycle; above the "
-                     "throughput floor is the body's non-arithmetic work, so only fewer instructions close it)")
+                     "third round and its latency floor (the controller steps are about 2x both their "
+                     "throughput floor and their critical path: neither bounds them; they run at about 3.5 "
+                     "instructions per cycle, and only fewer instructions close the gap)")
     m = results["machine"]
     lines.append("")
     lines.append(f"machine: {m['cpu']}, {m['cores']} cores, load {m['load_average_start'][0]:.2f} -> "
@@ -1000,15 +1010,15 @@ def format_markdown(results: dict) -> str:
     floors = _floor_rows(results)
     if floors:
         rows += ["", "| floors | points | C ns | libm calls | libm floor ns | C / libm floor | throughput floor ns "
-                 "| C / throughput floor | add/sub | mul | div | sqrt | min/max | compare | logic | convert "
-                 "| rest (move, load, store, branch, integer) |",
-                 "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+                 "| C / throughput floor | latency floor ns | C / larger floor | add/sub | mul | div | sqrt | min/max "
+                 "| compare | logic | convert | rest (move, load, store, branch, integer) |",
+                 "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
         for key, f in floors:
             c = f.get("classes_per_call") or {}
             rest = f.get("rest_per_call") or {}
             rows.append(f"| {key} | {f['points']}/{f['points_total']} | " + " | ".join(_fmt(v) for v in (
                 f["c_ns"], f["libm_calls"], f["floor_ns"], f["ratio"], f.get("throughput_floor_ns"),
-                f.get("throughput_ratio"), *(c.get(k) for k in ("add", "mul", "div", "sqrt", "minmax", "compare",
+                f.get("throughput_ratio"), f.get("latency_floor_ns"), f.get("bound_ratio"), *(c.get(k) for k in ("add", "mul", "div", "sqrt", "minmax", "compare",
                                                                "logic", "convert")))) + " | "
                         + (", ".join(_fmt(rest.get(k)) for k in ("move", "load", "store", "branch", "integer"))
                            if rest else "-") + " |")

@@ -143,6 +143,12 @@ def test_controller_step_is_benched_on_its_closed_loop_with_its_cortex_m4f_figur
                             with_loop=False, with_generate=False)
     row = results["functions"]["hpa_iso/controller_step"]
     assert row["points"] == source
+    floor = row["libm_floor"]  # its latency floor is walked on the floor's own points
+    assert floor["latency_walk_agreement"] < 1e-9 and floor["latency_floor_ns"] > 0
+    assert floor["latency_ratio"] == pytest.approx(floor["c_ns"] / floor["latency_floor_ns"])
+    if floor.get("throughput_floor_ns"):
+        assert floor["bound_ratio"] == pytest.approx(
+            floor["c_ns"] / max(floor["throughput_floor_ns"], floor["latency_floor_ns"]))
     m4f = row["cortex_m4f"]
     if fw.missing_tools():
         assert m4f["status"].startswith("not measured") and not IN_CI, m4f
@@ -314,6 +320,7 @@ def test_throughput_floor_is_above_the_libm_floor(adiabatic_step):
     r = libm_floor(compiled, symbol, points, info["n_in"], info["n_out"], bench_run._harness_library(), 5, 0.002)
     assert r["libm_calls"] > 0 and r["points"] >= 1
     assert r["throughput_floor_ns"] >= r["floor_ns"] > 0
+    assert "latency_floor_ns" not in r  # only with the CasADi function and the latencies
     assert r["throughput_ratio"] == pytest.approx(r["c_ns"] / r["throughput_floor_ns"])
     assert r["ratio"] >= r["throughput_ratio"]
     assert r["kernel_classes"] == {c: round(v) for c, v in r["classes_per_call"].items()}
@@ -341,7 +348,62 @@ def test_floor_target_uses_the_throughput_ratio():
     assert row["measured"] == 2.1 and row["limit"] == 1.5 and row["met"] is False
     assert not any("libm throughput floor" in t for t in rows)
     markdown = bench_run.format_markdown({**results, "targets": list(rows.values())})
-    assert "| C / libm floor | throughput floor ns | C / throughput floor |" in markdown
-    assert "| hpa_adb/controller_step | 8/32 | 525 | 39 | 150 | 3.5 | 250 | 2.1 | 210 | 306 |" in markdown
+    assert "| C / libm floor | throughput floor ns | C / throughput floor | latency floor ns | C / larger floor |" \
+        in markdown
+    assert "| hpa_adb/controller_step | 8/32 | 525 | 39 | 150 | 3.5 | 250 | 2.1 | - | - | 210 | 306 |" in markdown
     table = bench_run.format_table({**results, "targets": list(rows.values())})
     assert "C / libm floor 3.5 (reported); throughput floor 250 ns, C / throughput floor 2.1 (target <= 1.5)" in table
+    assert "latency floor (bench/latency.py" not in table  # not measured in this result
+    floor.update(latency_floor_ns=240.0, latency_ratio=2.19, bound_ratio=2.1)
+    table = bench_run.format_table({**results, "targets": list(rows.values())})
+    assert "latency floor (bench/latency.py, critical path) 240 ns, C / latency floor 2.19; C / the larger floor " \
+        "2.1 (reported)" in table
+    assert "| 250 | 2.1 | 240 | 2.1 | 210 | 306 |" in bench_run.format_markdown({**results, "targets": list(rows.values())})
+
+
+def test_latency_walk_follows_the_taken_side_and_adds_each_latency():
+    """[R] bench/latency.py's critical path on a function small enough to do by hand: an output is
+    ready at the latest operand plus its operation's latency, a select waits only for its taken side
+    (the join of CasADi's two complementary selects adds nothing), and conditions count nothing."""
+    import casadi as ca
+
+    from bench.latency import critical_path
+
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    f = ca.Function("f", [x, y], [ca.exp(x) + y * y, ca.if_else(x > 0, ca.sqrt(y), y / x), ca.fabs(x) * 2.0])
+    latency = {"ADD": 1.0, "SUB": 1.0, "TWICE": 1.0, "MUL": 2.0, "SQ": 2.0, "DIV": 3.0, "INV": 3.0, "SQRT": 5.0,
+               "EXP": 10.0, "FABS": 0.5, "NEG": 0.5}
+    points = np.array([[0.5, 4.0], [-2.0, 4.0]])
+    ready, outputs = critical_path(f, points, latency)
+    assert outputs[0][:, 0] == pytest.approx(np.exp(points[:, 0]) + points[:, 1] ** 2)
+    assert outputs[1][:, 0] == pytest.approx([2.0, -2.0])
+    assert outputs[2][:, 0] == pytest.approx([1.0, 4.0])
+    # out0: exp (10) then the add (1); out1: sqrt (5) on the first point, y / x (3) on the second;
+    # out2: fabs (0.5) then x * 2 (CasADi's twice or mul)
+    assert ready.tolist() == [11.0, 11.0]
+    late, _ = critical_path(f, points, {**latency, "EXP": 0.0})
+    assert late.tolist() == [5.0, 3.0]
+
+
+@needs_callgrind
+def test_latency_floor_walks_the_controller_step_on_closed_loop_points():
+    """The latency walk of hpa_adb's controller_step gives CasADi's own outputs on closed-loop inputs
+    (so it takes the sides the function takes), and its floor lies between the longest libm chain
+    and the sum of every operation's latency."""
+    import casadi as ca
+
+    from bench.latency import latency_floor, measure_latencies
+    from derive.catalog import functions_for
+    from derive.modelfile import load_model
+
+    model = load_model(ROOT / "models" / "hpa_adb.toml")
+    specs = {s.name: s for s in functions_for(model)}
+    function = bench_run._comparator_spec(model, specs, "controller_step").casadi_function()
+    points, _ = bench_run.closed_loop_points("hpa_adb", ROOT / "generated", 32)
+    latency = measure_latencies(rounds=3, links=20_000)
+    assert all(v >= 0 for v in latency.values()) and latency["EXP"] > latency["ADD"] > 0
+    r = latency_floor(function, points, latency)
+    assert r["latency_walk_agreement"] < 1e-9
+    names = {getattr(ca, n): n[3:] for n in dir(ca) if n.startswith("OP_")}
+    total = sum(latency.get(names[function.instruction_id(k)], 0.0) for k in range(function.n_instructions()))
+    assert latency["EXPM1"] < r["latency_floor_ns"] <= r["latency_floor_max_ns"] < total
