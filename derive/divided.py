@@ -11,7 +11,8 @@ along the process curves) gives the desired force, and ``z1 = delta/y1``, ``z2 =
         g_adb(z) = ((1 - (1+z)^(1-gamma))/(gamma-1) - z (1+z)^-gamma)/z
     Phi_i/(R T_i z_i) = H(z_i),  H_iso(z) = ln(1+z)/z,  H_adb(z) = gamma (1 - (1+z)^(1-gamma))/((gamma-1) z)
 
-Each is evaluated through ``log1p``/``expm1`` (no cancellation in ``1 - (1+z)^-n``) and, for
+Each is evaluated through ``log1p``/``expm1`` (no cancellation in ``1 - (1+z)^-n``; the
+isothermal ``K_iso(z) = 1/(1+z)`` cancels nowhere and is evaluated as that) and, for
 ``|z| < Z_SERIES``, through its Taylor polynomial derived here by sympy to ``SERIES_ORDER`` terms,
 so there is no 0/0 anywhere and the float32 build keeps its accuracy near ``Fa = Fad``
 (``g`` still cancels like ``eps/|z|`` outside the series range). Proven in tests/test_divided.py:
@@ -36,7 +37,9 @@ def _power_minus_one(exponent, zz):
 
 
 def force_quotient_exact(zz, n):
-    """``K(z) = (1 - (1+z)^-n)/z``."""
+    """``K(z) = (1 - (1+z)^-n)/z``; for ``n == 1`` exactly ``1/(1+z)``, which does not cancel."""
+    if n == 1:
+        return 1 / (1 + zz)
     return -_power_minus_one(-n, zz) / zz
 
 
@@ -81,7 +84,10 @@ def _piecewise(exact, zz, n, name):
 
 
 def force_quotient(zz, n):
-    """``K(z)``, safe for every ``z > -1`` (series near 0)."""
+    """``K(z)``, safe for every ``z > -1`` (series near 0). The isothermal ``K = 1/(1+z)`` needs no
+    series and no libm: one add and one division (tests/test_divided.py)."""
+    if n == 1:
+        return force_quotient_exact(sp.Max(zz, Z_FLOOR), n)
     return _piecewise(force_quotient_exact, zz, n, "K")
 
 

@@ -55,3 +55,14 @@ def test_safe_forms_are_accurate_in_double_everywhere_including_zero(n, name):
         else:
             want = float(ref(mpmath.mpf(zz)))
         assert got == pytest.approx(want, rel=5e-14, abs=1e-300), (name, zz)
+
+
+def test_isothermal_force_quotient_is_one_division():
+    """``K_iso = 1/(1+z)``: no libm call and no series branch (the isothermal steps' ``K`` was a
+    ``log1p`` and an ``expm1`` per evaluation), still clamped at ``Z_FLOOR``."""
+    from sympy.codegen.cfunctions import expm1, log1p
+
+    k = dv.force_quotient(dv.z, sp.Integer(1))
+    assert not k.atoms(log1p, expm1, sp.Piecewise, sp.log, sp.exp)
+    assert sp.simplify(dv.force_quotient_exact(dv.z, sp.Integer(1)) - dv.definitions(1)["K"]) == 0
+    assert k.subs(dv.z, -2) == 1 / (1 + dv.Z_FLOOR)

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     129b7034976557a17450af6305ddf6310e0e8e20b6a3aecd55768df088369040
- * generator hash: 915215f85f8ffb41d1174f9d6631d8d869c5b77af4a3f4397a8aa627bfab7bc3
+ * generator hash: 272b67be10f80373dde4a5d81938ff5c33dbffa77c8fffe2abfbc7aa01195f63
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 141
- *   controller_step                1502
+ *   controller_step                1456
  *   design_flows                    163
  */
 /* ========================================================================================== */
@@ -292,7 +292,7 @@ int hpa_iso_controller_init(const double *in, double *out);
 /* hpa_iso_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1502 (add 419, mul 298, div 72, sqrt 6, transcendental 17, compare 380, select 310) */
+ *   operations: 1456 (add 397, mul 278, div 74, sqrt 6, transcendental 15, compare 380, select 306) */
 #define HPA_ISO_CONTROLLER_STEP_N_IN 32
 #define HPA_ISO_CONTROLLER_STEP_N_OUT 35
 #define HPA_ISO_CONTROLLER_STEP_N_WORK 129  /* scalar temporaries on the stack */

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     4fc43b991c9f86a269da7292f90abe5ea5f61129127654cf7b69a50a96780c25
- * generator hash: 915215f85f8ffb41d1174f9d6631d8d869c5b77af4a3f4397a8aa627bfab7bc3
+ * generator hash: 272b67be10f80373dde4a5d81938ff5c33dbffa77c8fffe2abfbc7aa01195f63
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
