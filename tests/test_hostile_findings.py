@@ -52,11 +52,30 @@ LEAKING_OVERLAPPED_VALVE_AT_THE_TOP = {  # hpa_vertical run 6089: the same draw 
 }
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="open: docs/reliability.md, two accepted settings that break the certificate")
+# The same holes beyond the three campaign draws (docs/reliability.md, "Root causes"): a light virtual inertia at
+# 1 kHz breaks both designs, and a lap at the realistic servo edge (15 %) is enough at the stop with a stiff person.
+LIGHT_VIRTUAL_INERTIA_AT_1_KHZ = {
+    **FAST_STIFF_PERSON_AT_5_KHZ, "description": "run 8113 at 1 kHz, Mv = 0.2 kg, rho = 8, 1000 N/m",
+    "run": {**FAST_STIFF_PERSON_AT_5_KHZ["run"], "control_rate": 1000.0},
+    "human": {**FAST_STIFF_PERSON_AT_5_KHZ["human"], "stiffness": 1000.0},
+    "controller": {**FAST_STIFF_PERSON_AT_5_KHZ["controller"], "rho": 8.0, "Mv": 0.2},
+}
+LIGHT_VIRTUAL_INERTIA_AT_1_KHZ_ADIABATIC = {**LIGHT_VIRTUAL_INERTIA_AT_1_KHZ, "model": "hpa_adb"}
+SERVO_LAP_AT_THE_STOP_WITH_A_STIFF_PERSON = {
+    **LEAKING_OVERLAPPED_VALVE_AT_THE_STOP, "description": "run 6089 with a 15 % lap, 2000 N/m, 4 s",
+    "run": {**LEAKING_OVERLAPPED_VALVE_AT_THE_STOP["run"], "duration": 4.0},
+    "human": {**LEAKING_OVERLAPPED_VALVE_AT_THE_STOP["human"], "stiffness": 2000.0},
+    "plant": {**LEAKING_OVERLAPPED_VALVE_AT_THE_STOP["plant"], "valve_overlap": 0.15},
+}
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="open: docs/reliability.md, accepted settings that break the certificate (root causes there)")
 @pytest.mark.parametrize("case", [FAST_STIFF_PERSON_AT_5_KHZ, LEAKING_OVERLAPPED_VALVE_AT_THE_STOP,
-                                  LEAKING_OVERLAPPED_VALVE_AT_THE_TOP],
+                                  LEAKING_OVERLAPPED_VALVE_AT_THE_TOP, LIGHT_VIRTUAL_INERTIA_AT_1_KHZ,
+                                  LIGHT_VIRTUAL_INERTIA_AT_1_KHZ_ADIABATIC, SERVO_LAP_AT_THE_STOP_WITH_A_STIFF_PERSON],
                          ids=["fast_stiff_person_at_5_kHz", "leaking_overlapped_valve_at_the_stop",
-                              "leaking_overlapped_valve_at_the_top"])
+                              "leaking_overlapped_valve_at_the_top", "light_virtual_inertia_at_1_kHz",
+                              "light_virtual_inertia_at_1_kHz_adiabatic", "servo_lap_at_the_stop_with_a_stiff_person"])
 def test_accepted_hostile_setting_keeps_the_certificate(case):
     m = simulate(scenario_from_dict(case, case["description"], note=None), progress=False).metrics
     assert m["nan_count"] == 0
