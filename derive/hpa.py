@@ -216,7 +216,7 @@ class Design:
             return ca.Function(name, [sx[a] for a in args], [out])
 
         n_exact = sp.Integer(1) if self.process == "isothermal" else gas.gamma
-        self.flux = function("flux", (Pu, Pd, Tu), valve.mass_flux(Pu, Pd, Tu, gas, r_lam))
+        self.flux = function("flux", (Pu, Pd, Tu), valve.mass_flux(Pu, Pd, Tu, gas, r_lam, design=True))
         self.temperature = function("T", (P,), chamber.temperature(P, self.process, gas) + 0 * P)
         self.K = function("K", (zz,), divided.force_quotient(zz, n_exact))
         self.g = function("g", (zz,), divided.energy_quotient(zz, n_exact))

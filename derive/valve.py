@@ -15,9 +15,15 @@ the same slope ``-Psi(r_lam)/((1 - r_lam) sqrt(R Tu))`` at ``Pd = Pu``, so Psi i
 instead of two ``pow`` calls, which is exact, cancellation-free as ``r -> 1``, and cheaper in float.
 The law is written in the relative drop ``d = (Pu - Pd)/Pu`` (exact for near-equal pressures) and
 every Piecewise branch takes a clamped drop, so no branch can produce NaN/Inf when not taken.
+
+The controller's design valve (``mass_flux(..., design=True)``, derive/hpa.py) writes the subsonic
+branch as ``sqrt(d) p(t)``, a polynomial fitted per model to the law at 40 digits
+(:func:`subsonic_polynomial`, [R] tests/test_valve.py): the same numbers to within rounding, with no
+libm call on the controller's longest dependency chain. The truth plant keeps the closed form.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -75,12 +81,108 @@ def flow_shape(d: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr) -> sp.Expr:
     )
 
 
-def mass_flux(Pu: sp.Expr, Pd: sp.Expr, Tu: sp.Expr, gas: Gas, r_lam: sp.Expr) -> sp.Expr:
-    """Signed ``Psi(Pu, Pd, Tu)`` in kg/(m^2 s): positive from ``Pu`` to ``Pd``, reversed for ``Pd > Pu``."""
+# The design valve's subsonic shape as a polynomial (:func:`subsonic_polynomial`): its least degree
+# whose error in double arithmetic, over 4001 drops spanning the subsonic range, is at most this
+# (relative; the log1p/expm1 form's own rounding is of the same order).
+SUBSONIC_FIT_TOLERANCE = 4e-16
+SUBSONIC_FIT_POINTS = 4001
+
+
+def _split_horner(coefficients, t):
+    """``sum a_i t^i`` as ``E(t^2) + t O(t^2)``: two Horner chains of half the length (float or sympy)."""
+    s = t * t
+    even, odd = coefficients[0::2], coefficients[1::2]
+
+    def horner(cs):
+        r = cs[-1]
+        for c in reversed(cs[:-1]):
+            r = r * s + c
+        return r
+
+    return horner(even) + t * horner(odd)
+
+
+@functools.lru_cache(maxsize=None)
+def subsonic_polynomial(gamma: sp.Expr, r_lam: sp.Expr) -> tuple[float, float, tuple[float, ...]]:
+    """``(centre, 1/half_width, a)``: the subsonic shape over its range ``d`` in ``[1 - r_lam, 1 - Pcr]``
+    as ``sqrt(d) p(t)``, ``t = (d - centre)/half_width`` in ``[-1, 1]``, ``p(t) = sum a_i t^i`` [R].
+
+    ``shape(d)/sqrt(d) = C2 (1-d)^(1/gamma) sqrt((1 - (1-d)^((gamma-1)/gamma))/d)`` is analytic on a
+    disc around the range (its nearest singularity is ``d = 1``), so its Chebyshev interpolant
+    converges geometrically: about 18 terms for air. The interpolant is computed with mpmath at 40
+    digits and written in powers of ``t`` (the coefficients stay below 2 in size: no cancellation),
+    and the degree is the least whose error, evaluated in double exactly as the emitted C does
+    (:func:`_split_horner`), is within :data:`SUBSONIC_FIT_TOLERANCE` at
+    :data:`SUBSONIC_FIT_POINTS` drops spanning the range (tests/test_valve.py checks it against the
+    law at 40 digits elsewhere too). It replaces one ``log1p``, one ``expm1`` and a division by
+    about 40 multiplications and additions, off the libm latency."""
+    import mpmath
+
+    with mpmath.workdps(40):
+        g, rl = (mpmath.mpf(sp.Rational(v).p) / sp.Rational(v).q for v in (gamma, r_lam))
+        k = (g - 1) / g
+        c2 = mpmath.sqrt(2 * g / (g - 1))
+        pcr = (2 / (g + 1)) ** (g / (g - 1))
+        lo, hi = 1 - rl, 1 - pcr
+        centre, half = (lo + hi) / 2, (hi - lo) / 2
+
+        def shape(d):
+            return c2 * (1 - d) ** (1 / g) * mpmath.sqrt(1 - (1 - d) ** k)
+
+        drops = [float(lo + (hi - lo) * i / (SUBSONIC_FIT_POINTS - 1)) for i in range(SUBSONIC_FIT_POINTS)]
+        reference = [shape(mpmath.mpf(d)) for d in drops]
+        for degree in range(8, 40):
+            n = degree + 1
+            angles = [mpmath.pi * (j + mpmath.mpf(1) / 2) / n for j in range(n)]
+            values = [shape(centre + half * mpmath.cos(a)) / mpmath.sqrt(centre + half * mpmath.cos(a))
+                      for a in angles]
+            cheb = [2 * mpmath.fsum(v * mpmath.cos(m * a) for v, a in zip(values, angles)) / n for m in range(n)]
+            cheb[0] /= 2
+            basis = [[mpmath.mpf(1)], [mpmath.mpf(0), mpmath.mpf(1)]]  # T_m in powers of t
+            while len(basis) < n:
+                nxt = [mpmath.mpf(0)] + [2 * v for v in basis[-1]]
+                for i, v in enumerate(basis[-2]):
+                    nxt[i] -= v
+                basis.append(nxt)
+            power = [mpmath.mpf(0)] * n
+            for m in range(n):
+                for i, v in enumerate(basis[m]):
+                    power[i] += cheb[m] * v
+            a = tuple(float(v) for v in power)
+            c, inv_h = float(centre), float(1 / half)
+            worst = max(abs(math.sqrt(d) * _split_horner(a, (d - c) * inv_h) - float(r)) / float(r)
+                        for d, r in zip(drops, reference))
+            if worst <= SUBSONIC_FIT_TOLERANCE:
+                return c, inv_h, a
+    raise ValueError(f"valve: no polynomial of degree < 40 meets {SUBSONIC_FIT_TOLERANCE:g} on the subsonic range "
+                     f"(gamma = {gamma}, laminar_ratio = {r_lam})")
+
+
+def design_flow_shape(d: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr) -> sp.Expr:
+    """:func:`flow_shape` with its subsonic branch as :func:`subsonic_polynomial` (numbers ``gamma``
+    and ``r_lam``): the controller's design valve. The same law to within rounding, without libm;
+    the truth plant keeps the closed form (and a laminar ratio of its own)."""
+    pcr = critical_ratio(gamma)
+    d_sub = sp.Min(sp.Max(d, 1 - r_lam), 1 - pcr)
+    centre, inv_h, a = subsonic_polynomial(gamma, r_lam)
+    t = (d_sub - sp.Float(centre, 53)) * sp.Float(inv_h, 53)
+    subsonic = sp.sqrt(d_sub) * _split_horner([sp.Float(v, 53) for v in a], t)
+    laminar = isentropic_shape(r_lam, gamma) * d / (1 - r_lam)
+    return sp.Piecewise(
+        (choked_coefficient(gamma), d >= 1 - pcr),
+        (subsonic, d >= 1 - r_lam),
+        (laminar, True),
+    )
+
+
+def mass_flux(Pu: sp.Expr, Pd: sp.Expr, Tu: sp.Expr, gas: Gas, r_lam: sp.Expr, design: bool = False) -> sp.Expr:
+    """Signed ``Psi(Pu, Pd, Tu)`` in kg/(m^2 s): positive from ``Pu`` to ``Pd``, reversed for ``Pd > Pu``
+    (``design``: the subsonic branch as the controller's polynomial, :func:`design_flow_shape`)."""
     high = sp.Max(Pu, Pd)
     low = sp.Min(Pu, Pd)
     direction = sp.Piecewise((1, Pu >= Pd), (-1, True))
-    return direction * high / sp.sqrt(gas.R * Tu) * flow_shape((high - low) / high, gas.gamma, r_lam)
+    shape = design_flow_shape if design else flow_shape
+    return direction * high / sp.sqrt(gas.R * Tu) * shape((high - low) / high, gas.gamma, r_lam)
 
 
 def orifice_flow(Pu, Pd, Tu, u, gas: Gas, r_lam) -> sp.Expr:

@@ -92,6 +92,39 @@ def test_emitted_subsonic_form_equals_the_textbook_law():
         assert abs(a - b) < 1e-35 * abs(b)
 
 
+@pytest.mark.parametrize("gamma, r_lam", [(sp.Rational(7, 5), sp.Rational(995, 1000)),
+                                          (sp.Rational(5, 3), sp.Rational(99, 100))], ids=["air", "helium"])
+def test_design_subsonic_polynomial_is_the_law_to_rounding(gamma, r_lam):
+    """[R] The controller's design valve (valve.design_flow_shape): its subsonic branch, the polynomial
+    of valve.subsonic_polynomial evaluated in double as the C does, is the law within
+    SUBSONIC_FIT_TOLERANCE relative at 3000 drops the fit never saw (40-digit reference), meets the
+    choked and laminar branches at the ends to rounding, and calls no libm."""
+    import mpmath
+    from sympy.codegen.cfunctions import expm1, log1p
+
+    centre, inv_h, a = valve.subsonic_polynomial(gamma, r_lam)
+    lo, hi = float(1 - r_lam), float(1 - valve.critical_ratio(gamma))
+    rng = np.random.default_rng(7)
+    drops = np.concatenate([[lo, hi], rng.uniform(lo, hi, 3000)])
+    with mpmath.workdps(40):
+        def law(d):
+            return float(valve.isentropic_shape(1 - sp.Float(d, 60), gamma).evalf(40))
+
+        worst = max(abs(math.sqrt(d) * valve._split_horner(a, (d - centre) * inv_h) - law(d)) / law(d)
+                    for d in drops)
+    assert worst <= valve.SUBSONIC_FIT_TOLERANCE
+    ends = {"laminar": (lo, float(valve.isentropic_shape(r_lam, gamma))),
+            "choked": (hi, float(valve.choked_coefficient(gamma)))}
+    for d, value in ends.values():
+        assert math.sqrt(d) * valve._split_horner(a, (d - centre) * inv_h) == pytest.approx(value, rel=5e-16)
+    d = sp.Symbol("d", positive=True)
+    design = valve.design_flow_shape(d, gamma, r_lam)
+    assert not design.atoms(log1p, expm1, sp.log, sp.exp)
+    for value in (0.001, lo, 0.2, hi, 0.8):  # the same branches as the closed form
+        assert float(design.subs(d, value)) == pytest.approx(float(valve.flow_shape(d, gamma, r_lam).subs(d, value)),
+                                                            rel=5e-16)
+
+
 def test_three_two_valve_meters_one_chamber_from_the_given_supply():
     """The 3/2 valve (THEORY §2, §9): ``u > 0`` supply -> chamber with the supply pressure an input,
     ``u < 0`` chamber -> ambient, closed at 0; the same law as valve_flow on the selected path."""

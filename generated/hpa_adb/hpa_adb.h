@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: 272b67be10f80373dde4a5d81938ff5c33dbffa77c8fffe2abfbc7aa01195f63
+ * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,8 +21,8 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                 418
- *   controller_step                2075
- *   design_flows                    177
+ *   controller_step                2187
+ *   design_flows                    289
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_ADB_H
@@ -292,10 +292,10 @@ int hpa_adb_controller_init(const double *in, double *out);
 /* hpa_adb_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2075 (add 544, mul 506, div 124, sqrt 10, transcendental 53, compare 476, select 362) */
+ *   operations: 2187 (add 600, mul 574, div 120, sqrt 10, transcendental 45, compare 476, select 362) */
 #define HPA_ADB_CONTROLLER_STEP_N_IN 32
 #define HPA_ADB_CONTROLLER_STEP_N_OUT 35
-#define HPA_ADB_CONTROLLER_STEP_N_WORK 149  /* scalar temporaries on the stack */
+#define HPA_ADB_CONTROLLER_STEP_N_WORK 170  /* scalar temporaries on the stack */
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1
@@ -373,10 +373,10 @@ int hpa_adb_controller_step(const double *in, double *out);
 /* hpa_adb_design_flows: chamber inflows of the controller's design flow model (what stage 2 inverts). [S 3.83-3.84]; adiabatic equivalent supply flow [R] THEORY §6.2
  *   in:  P1 (Pa), P2 (Pa), u (m^2)
  *   out: mdot1 (kg/s), mdot2 (kg/s)
- *   operations: 177 (add 35, mul 36, div 18, sqrt 6, transcendental 12, compare 42, select 28) */
+ *   operations: 289 (add 91, mul 104, div 14, sqrt 6, transcendental 4, compare 42, select 28) */
 #define HPA_ADB_DESIGN_FLOWS_N_IN 3
 #define HPA_ADB_DESIGN_FLOWS_N_OUT 2
-#define HPA_ADB_DESIGN_FLOWS_N_WORK 28  /* scalar temporaries on the stack */
+#define HPA_ADB_DESIGN_FLOWS_N_WORK 49  /* scalar temporaries on the stack */
 #define HPA_ADB_DESIGN_FLOWS_IN_P1 0
 #define HPA_ADB_DESIGN_FLOWS_IN_P2 1
 #define HPA_ADB_DESIGN_FLOWS_IN_U 2

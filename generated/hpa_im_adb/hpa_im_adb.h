@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     abfb67ebcc74dfe04f90366c45b3ec53f100de06fc7c30244c1dd63987b78588
- * generator hash: 272b67be10f80373dde4a5d81938ff5c33dbffa77c8fffe2abfbc7aa01195f63
+ * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                 418
- *   controller_step                2066
+ *   controller_step                2178
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_IM_ADB_H
@@ -299,10 +299,10 @@ int hpa_im_adb_controller_init(const double *in, double *out);
 /* hpa_im_adb_controller_step: one fixed-step update of the passive amplifier on two 3/2 valves, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[14] (mixed), meas[6] (mixed), params[22] (mixed)
  *   out: u[2] (m^2), next_state[14] (mixed), diag[27] (mixed), command[2] (m^2)
- *   operations: 2066 (add 528, mul 483, div 112, sqrt 10, transcendental 53, compare 524, select 356) */
+ *   operations: 2178 (add 584, mul 551, div 108, sqrt 10, transcendental 45, compare 524, select 356) */
 #define HPA_IM_ADB_CONTROLLER_STEP_N_IN 42
 #define HPA_IM_ADB_CONTROLLER_STEP_N_OUT 45
-#define HPA_IM_ADB_CONTROLLER_STEP_N_WORK 160  /* scalar temporaries on the stack */
+#define HPA_IM_ADB_CONTROLLER_STEP_N_WORK 180  /* scalar temporaries on the stack */
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1

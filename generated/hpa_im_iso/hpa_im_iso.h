@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     ccc66fc322b149d46192091005d2074ab3e1db5cdb10ca5d785e4dd716d46381
- * generator hash: 272b67be10f80373dde4a5d81938ff5c33dbffa77c8fffe2abfbc7aa01195f63
+ * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 141
- *   controller_step                1454
+ *   controller_step                1566
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_IM_ISO_H
@@ -299,10 +299,10 @@ int hpa_im_iso_controller_init(const double *in, double *out);
 /* hpa_im_iso_controller_step: one fixed-step update of the passive amplifier on two 3/2 valves, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[14] (mixed), meas[6] (mixed), params[22] (mixed)
  *   out: u[2] (m^2), next_state[14] (mixed), diag[27] (mixed), command[2] (m^2)
- *   operations: 1454 (add 381, mul 263, div 61, sqrt 6, transcendental 15, compare 428, select 300) */
+ *   operations: 1566 (add 437, mul 331, div 57, sqrt 6, transcendental 7, compare 428, select 300) */
 #define HPA_IM_ISO_CONTROLLER_STEP_N_IN 42
 #define HPA_IM_ISO_CONTROLLER_STEP_N_OUT 45
-#define HPA_IM_ISO_CONTROLLER_STEP_N_WORK 139  /* scalar temporaries on the stack */
+#define HPA_IM_ISO_CONTROLLER_STEP_N_WORK 159  /* scalar temporaries on the stack */
 #define HPA_IM_ISO_CONTROLLER_STEP_IN_STATE 0
 #define HPA_IM_ISO_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_IM_ISO_CONTROLLER_STEP_IN_STATE_XV_DOT 1

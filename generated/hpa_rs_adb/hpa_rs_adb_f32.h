@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     4fc43b991c9f86a269da7292f90abe5ea5f61129127654cf7b69a50a96780c25
- * generator hash: 272b67be10f80373dde4a5d81938ff5c33dbffa77c8fffe2abfbc7aa01195f63
+ * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                 418
- *   controller_step                2131
+ *   controller_step                2243
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ADB_F32_H
@@ -292,10 +292,10 @@ int hpa_rs_adb_f32_controller_init(const float *in, float *out);
 /* hpa_rs_adb_f32_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2131 (add 546, mul 506, div 124, sqrt 10, transcendental 53, compare 526, select 366) */
+ *   operations: 2243 (add 602, mul 574, div 120, sqrt 10, transcendental 45, compare 526, select 366) */
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_RS_ADB_F32_CONTROLLER_STEP_N_WORK 148  /* scalar temporaries on the stack */
+#define HPA_RS_ADB_F32_CONTROLLER_STEP_N_WORK 169  /* scalar temporaries on the stack */
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     f39c803f5c744aba5b71210aa9989a039ca4678bd999a70d938733a215b8a5b9
- * generator hash: 272b67be10f80373dde4a5d81938ff5c33dbffa77c8fffe2abfbc7aa01195f63
+ * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 141
- *   controller_step                1512
+ *   controller_step                1624
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ISO_H
@@ -292,10 +292,10 @@ int hpa_rs_iso_controller_init(const double *in, double *out);
 /* hpa_rs_iso_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1512 (add 399, mul 278, div 74, sqrt 6, transcendental 15, compare 430, select 310) */
+ *   operations: 1624 (add 455, mul 346, div 70, sqrt 6, transcendental 7, compare 430, select 310) */
 #define HPA_RS_ISO_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ISO_CONTROLLER_STEP_N_OUT 35
-#define HPA_RS_ISO_CONTROLLER_STEP_N_WORK 127  /* scalar temporaries on the stack */
+#define HPA_RS_ISO_CONTROLLER_STEP_N_WORK 147  /* scalar temporaries on the stack */
 #define HPA_RS_ISO_CONTROLLER_STEP_IN_STATE 0
 #define HPA_RS_ISO_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_RS_ISO_CONTROLLER_STEP_IN_STATE_XV_DOT 1

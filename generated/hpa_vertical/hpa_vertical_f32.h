@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: 272b67be10f80373dde4a5d81938ff5c33dbffa77c8fffe2abfbc7aa01195f63
+ * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,8 +21,8 @@
  *   port_gains                      238
  *   energy_rates                    114
  *   controller_init                 141
- *   controller_step                1487
- *   design_flows                    163
+ *   controller_step                1599
+ *   design_flows                    275
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_VERTICAL_F32_H
@@ -292,10 +292,10 @@ int hpa_vertical_f32_controller_init(const float *in, float *out);
 /* hpa_vertical_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (V)
- *   operations: 1487 (add 407, mul 281, div 74, sqrt 6, transcendental 15, compare 390, select 314) */
+ *   operations: 1599 (add 463, mul 349, div 70, sqrt 6, transcendental 7, compare 390, select 314) */
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_N_IN 32
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_VERTICAL_F32_CONTROLLER_STEP_N_WORK 129  /* scalar temporaries on the stack */
+#define HPA_VERTICAL_F32_CONTROLLER_STEP_N_WORK 146  /* scalar temporaries on the stack */
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1
@@ -373,10 +373,10 @@ int hpa_vertical_f32_controller_step(const float *in, float *out);
 /* hpa_vertical_f32_design_flows: chamber inflows of the controller's design flow model (what stage 2 inverts). [S 3.83-3.84]; adiabatic equivalent supply flow [R] THEORY §6.2
  *   in:  P1 (Pa), P2 (Pa), u (m^2)
  *   out: mdot1 (kg/s), mdot2 (kg/s)
- *   operations: 163 (add 35, mul 30, div 16, sqrt 4, transcendental 8, compare 42, select 28) */
+ *   operations: 275 (add 91, mul 98, div 12, sqrt 4, compare 42, select 28) */
 #define HPA_VERTICAL_F32_DESIGN_FLOWS_N_IN 3
 #define HPA_VERTICAL_F32_DESIGN_FLOWS_N_OUT 2
-#define HPA_VERTICAL_F32_DESIGN_FLOWS_N_WORK 25  /* scalar temporaries on the stack */
+#define HPA_VERTICAL_F32_DESIGN_FLOWS_N_WORK 45  /* scalar temporaries on the stack */
 #define HPA_VERTICAL_F32_DESIGN_FLOWS_IN_P1 0
 #define HPA_VERTICAL_F32_DESIGN_FLOWS_IN_P2 1
 #define HPA_VERTICAL_F32_DESIGN_FLOWS_IN_U 2

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     832ea9e0c3e15815f8a35eafbc6c66db7c3766d3d448e380157301f57191754d
- * generator hash: 272b67be10f80373dde4a5d81938ff5c33dbffa77c8fffe2abfbc7aa01195f63
+ * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
  * Arithmetic operations per function:
  *   valve_flow_hip                   40
  *   valve_flows_hip                 134
@@ -36,7 +36,7 @@
  *   port_gains_thigh                238
  *   energy_rates_thigh              114
  *   controller_init                 523
- *   controller_step                5539
+ *   controller_step                5875
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_LEG_ISO_H
@@ -591,7 +591,7 @@ int leg_iso_controller_init(const double *in, double *out);
 /* leg_iso_controller_step: one fixed-step update of the passive crawler-leg controller. [R] THEORY §8, §6.2-6.3, §7; tests/test_leg.py
  *   in:  state[45] (mixed), meas[21] (mixed), params[40] (mixed)
  *   out: u[6] (mixed), next_state[45] (mixed), diag[55] (mixed), command[6] (mixed)
- *   operations: 5539 (add 1577, mul 1095, div 281, sqrt 34, transcendental 91, compare 1488, select 973) */
+ *   operations: 5875 (add 1745, mul 1299, div 269, sqrt 34, transcendental 67, compare 1488, select 973) */
 #define LEG_ISO_CONTROLLER_STEP_N_IN 106
 #define LEG_ISO_CONTROLLER_STEP_N_OUT 112
 #define LEG_ISO_CONTROLLER_STEP_N_WORK 317  /* scalar temporaries on the stack */

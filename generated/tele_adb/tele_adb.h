@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: 272b67be10f80373dde4a5d81938ff5c33dbffa77c8fffe2abfbc7aa01195f63
+ * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                1045
- *   controller_step                4308
+ *   controller_step                4532
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ADB_H
@@ -307,7 +307,7 @@ int tele_adb_controller_init(const double *in, double *out);
 /* tele_adb_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 4308 (add 1113, mul 984, div 245, sqrt 20, transcendental 131, compare 1112, select 703) */
+ *   operations: 4532 (add 1225, mul 1120, div 237, sqrt 20, transcendental 115, compare 1112, select 703) */
 #define TELE_ADB_CONTROLLER_STEP_N_IN 48
 #define TELE_ADB_CONTROLLER_STEP_N_OUT 53
 #define TELE_ADB_CONTROLLER_STEP_N_WORK 128  /* scalar temporaries on the stack */

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     a3dd1251d02f9c3ae24678313ac5728bdcfc0f6ada16fc8aef965e4fa5022515
- * generator hash: 272b67be10f80373dde4a5d81938ff5c33dbffa77c8fffe2abfbc7aa01195f63
+ * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 455
- *   controller_step                2954
+ *   controller_step                3178
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ISO_F32_H
@@ -307,7 +307,7 @@ int tele_iso_f32_controller_init(const float *in, float *out);
 /* tele_iso_f32_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 2954 (add 793, mul 502, div 141, sqrt 12, transcendental 35, compare 896, select 575) */
+ *   operations: 3178 (add 905, mul 638, div 133, sqrt 12, transcendental 19, compare 896, select 575) */
 #define TELE_ISO_F32_CONTROLLER_STEP_N_IN 48
 #define TELE_ISO_F32_CONTROLLER_STEP_N_OUT 53
 #define TELE_ISO_F32_CONTROLLER_STEP_N_WORK 128  /* scalar temporaries on the stack */
