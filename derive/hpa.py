@@ -189,6 +189,25 @@ GAM_FLOOR = 1e-9  # kg/(m^3 s) per m^2 of opening: far below any real Gam (~1e2)
 BIG = 1e30
 
 
+_SUBSONIC_SHAPES: dict[tuple, ca.Function] = {}
+
+
+def subsonic_shape(gamma, r_lam) -> ca.Function:
+    """``t -> p(t)``, the design valve's subsonic polynomial (derive/valve.py::subsonic_polynomial),
+    as one CasADi function the emitted C calls (``never_inline``: its coefficients are in the
+    firmware once, not at each of the step's flux evaluations); inlined where the functions are
+    built inside ``equilibrium.inlined_steps`` (the benchmark's CasADi comparators). One per valve
+    law, so a leg's cylinders on one law call one helper."""
+    inline = equilibrium.steps_inlined()
+    key = (gamma, r_lam, inline)
+    if key not in _SUBSONIC_SHAPES:
+        t = ca.SX.sym("t")
+        _, _, a = valve.subsonic_polynomial(gamma, r_lam)
+        _SUBSONIC_SHAPES[key] = ca.Function("subsonic_shape", [t], [valve.split_horner(list(a), t)],
+                                            {} if inline else {"never_inline": True})
+    return _SUBSONIC_SHAPES[key]
+
+
 class Design:
     """The controller's design model, with the model file's numbers as floats and sympy laws as SX."""
 
@@ -211,12 +230,15 @@ class Design:
         Pu, Pd, Tu, P, zz = sp.symbols("Pu Pd Tu P z", real=True)
         sx = {s: ca.SX.sym(str(s)) for s in (Pu, Pd, Tu, P, zz)}
 
-        def function(name, args, expr):
-            out = Translator({a: sx[a] for a in args})(expr)
+        def function(name, args, expr, functions=None):
+            out = Translator({a: sx[a] for a in args}, functions)(expr)
             return ca.Function(name, [sx[a] for a in args], [out])
 
         n_exact = sp.Integer(1) if self.process == "isothermal" else gas.gamma
-        self.flux = function("flux", (Pu, Pd, Tu), valve.mass_flux(Pu, Pd, Tu, gas, r_lam, design=True))
+        polynomial = sp.Function("subsonic_shape")
+        self.flux = function("flux", (Pu, Pd, Tu), valve.mass_flux(Pu, Pd, Tu, gas, r_lam, design=True,
+                                                                  polynomial=polynomial),
+                             {"subsonic_shape": subsonic_shape(gas.gamma, r_lam)})
         self.temperature = function("T", (P,), chamber.temperature(P, self.process, gas) + 0 * P)
         self.K = function("K", (zz,), divided.force_quotient(zz, n_exact))
         self.g = function("g", (zz,), divided.energy_quotient(zz, n_exact))

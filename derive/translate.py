@@ -24,6 +24,7 @@ from typing import Callable, Mapping
 import casadi as ca
 import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
+from sympy.core.function import AppliedUndef
 
 
 class TranslationError(TypeError):
@@ -62,8 +63,13 @@ _UNARY: dict[type, Callable[[ca.SX], ca.SX]] = {
 
 
 class Translator:
-    def __init__(self, symbols: Mapping[sp.Symbol, ca.SX]):
+    """``functions``: an undefined sympy function applied in the expression (``sp.Function(name)(...)``)
+    becomes a call of the CasADi function given for its name (a ``never_inline`` helper the emitted C
+    calls: derive/hpa.py's design valve polynomial)."""
+
+    def __init__(self, symbols: Mapping[sp.Symbol, ca.SX], functions: Mapping[str, ca.Function] | None = None):
         self.memo: dict[sp.Basic, ca.SX] = dict(symbols)
+        self.functions = dict(functions or {})
 
     def __call__(self, expr: sp.Basic) -> ca.SX:
         expr = sp.sympify(expr)
@@ -77,6 +83,11 @@ class Translator:
     def _translate(self, e: sp.Basic) -> ca.SX:
         if e.is_Symbol:
             raise TranslationError(f"free symbol {e} has no CasADi input")
+        if isinstance(e, AppliedUndef):
+            name = e.func.__name__
+            if name not in self.functions:
+                raise TranslationError(f"function {name} has no CasADi function to call")
+            return self.functions[name](*[self(a) for a in e.args])
         if e is sp.true:
             return ca.SX(1.0)
         if e is sp.false:

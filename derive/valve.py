@@ -88,7 +88,7 @@ SUBSONIC_FIT_TOLERANCE = 4e-16
 SUBSONIC_FIT_POINTS = 4001
 
 
-def _split_horner(coefficients, t):
+def split_horner(coefficients, t):
     """``sum a_i t^i`` as ``E(t^2) + t O(t^2)``: two Horner chains of half the length (float or sympy)."""
     s = t * t
     even, odd = coefficients[0::2], coefficients[1::2]
@@ -112,7 +112,7 @@ def subsonic_polynomial(gamma: sp.Expr, r_lam: sp.Expr) -> tuple[float, float, t
     converges geometrically: about 18 terms for air. The interpolant is computed with mpmath at 40
     digits and written in powers of ``t`` (the coefficients stay below 2 in size: no cancellation),
     and the degree is the least whose error, evaluated in double exactly as the emitted C does
-    (:func:`_split_horner`), is within :data:`SUBSONIC_FIT_TOLERANCE` at
+    (:func:`split_horner`), is within :data:`SUBSONIC_FIT_TOLERANCE` at
     :data:`SUBSONIC_FIT_POINTS` drops spanning the range (tests/test_valve.py checks it against the
     law at 40 digits elsewhere too). It replaces one ``log1p``, one ``expm1`` and a division by
     about 40 multiplications and additions, off the libm latency."""
@@ -150,7 +150,7 @@ def subsonic_polynomial(gamma: sp.Expr, r_lam: sp.Expr) -> tuple[float, float, t
                     power[i] += cheb[m] * v
             a = tuple(float(v) for v in power)
             c, inv_h = float(centre), float(1 / half)
-            worst = max(abs(math.sqrt(d) * _split_horner(a, (d - c) * inv_h) - float(r)) / float(r)
+            worst = max(abs(math.sqrt(d) * split_horner(a, (d - c) * inv_h) - float(r)) / float(r)
                         for d, r in zip(drops, reference))
             if worst <= SUBSONIC_FIT_TOLERANCE:
                 return c, inv_h, a
@@ -158,15 +158,18 @@ def subsonic_polynomial(gamma: sp.Expr, r_lam: sp.Expr) -> tuple[float, float, t
                      f"(gamma = {gamma}, laminar_ratio = {r_lam})")
 
 
-def design_flow_shape(d: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr) -> sp.Expr:
+def design_flow_shape(d: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr, polynomial=None) -> sp.Expr:
     """:func:`flow_shape` with its subsonic branch as :func:`subsonic_polynomial` (numbers ``gamma``
     and ``r_lam``): the controller's design valve. The same law to within rounding, without libm;
-    the truth plant keeps the closed form (and a laminar ratio of its own)."""
+    the truth plant keeps the closed form (and a laminar ratio of its own). ``polynomial``: an
+    undefined sympy function standing for ``p(t)`` (derive/hpa.py translates it to one shared C
+    helper, so the firmware holds the coefficients once); None writes ``p(t)`` out."""
     pcr = critical_ratio(gamma)
     d_sub = sp.Min(sp.Max(d, 1 - r_lam), 1 - pcr)
     centre, inv_h, a = subsonic_polynomial(gamma, r_lam)
     t = (d_sub - sp.Float(centre, 53)) * sp.Float(inv_h, 53)
-    subsonic = sp.sqrt(d_sub) * _split_horner([sp.Float(v, 53) for v in a], t)
+    p = split_horner([sp.Float(v, 53) for v in a], t) if polynomial is None else polynomial(t)
+    subsonic = sp.sqrt(d_sub) * p
     laminar = isentropic_shape(r_lam, gamma) * d / (1 - r_lam)
     return sp.Piecewise(
         (choked_coefficient(gamma), d >= 1 - pcr),
@@ -175,14 +178,16 @@ def design_flow_shape(d: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr) -> sp.Expr:
     )
 
 
-def mass_flux(Pu: sp.Expr, Pd: sp.Expr, Tu: sp.Expr, gas: Gas, r_lam: sp.Expr, design: bool = False) -> sp.Expr:
+def mass_flux(Pu: sp.Expr, Pd: sp.Expr, Tu: sp.Expr, gas: Gas, r_lam: sp.Expr, design: bool = False,
+              polynomial=None) -> sp.Expr:
     """Signed ``Psi(Pu, Pd, Tu)`` in kg/(m^2 s): positive from ``Pu`` to ``Pd``, reversed for ``Pd > Pu``
     (``design``: the subsonic branch as the controller's polynomial, :func:`design_flow_shape`)."""
     high = sp.Max(Pu, Pd)
     low = sp.Min(Pu, Pd)
     direction = sp.Piecewise((1, Pu >= Pd), (-1, True))
-    shape = design_flow_shape if design else flow_shape
-    return direction * high / sp.sqrt(gas.R * Tu) * shape((high - low) / high, gas.gamma, r_lam)
+    d = (high - low) / high
+    shape = design_flow_shape(d, gas.gamma, r_lam, polynomial) if design else flow_shape(d, gas.gamma, r_lam)
+    return direction * high / sp.sqrt(gas.R * Tu) * shape
 
 
 def orifice_flow(Pu, Pd, Tu, u, gas: Gas, r_lam) -> sp.Expr:

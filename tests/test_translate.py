@@ -7,7 +7,7 @@ import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
 
 from derive.catalog import functions_for
-from derive.translate import TranslationError, piecewise_branches, to_casadi
+from derive.translate import TranslationError, Translator, piecewise_branches, to_casadi
 from envelope import sample
 from reference import _MODULES
 
@@ -83,3 +83,19 @@ def test_every_piecewise_branch_is_finite_with_finite_gradient_on_the_envelope(m
                 assert np.all(np.isfinite(np.array(grad))), (spec.name, branch)
                 checked += 1
     assert checked > 5
+
+
+def test_an_undefined_function_becomes_a_call_of_the_casadi_function_named():
+    """``Translator(..., functions)``: ``sp.Function(name)(args)`` calls the CasADi function given for
+    ``name`` (never inlined: an OP_CALL in the SX), and a name without one is refused."""
+    import casadi as ca
+
+    t = ca.SX.sym("t")
+    helper = ca.Function("helper", [t], [t * t + 1.0], {"never_inline": True})
+    xs = ca.SX.sym("x")
+    out = Translator({x: xs}, {"helper": helper})(3 * sp.Function("helper")(x + 1))
+    f = ca.Function("f", [xs], [out])
+    assert any(f.instruction_id(k) == ca.OP_CALL for k in range(f.n_instructions()))
+    assert float(f(2.0)) == 30.0
+    with pytest.raises(TranslationError, match="other has no CasADi function"):
+        Translator({x: xs})(sp.Function("other")(x))

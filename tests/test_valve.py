@@ -110,13 +110,13 @@ def test_design_subsonic_polynomial_is_the_law_to_rounding(gamma, r_lam):
         def law(d):
             return float(valve.isentropic_shape(1 - sp.Float(d, 60), gamma).evalf(40))
 
-        worst = max(abs(math.sqrt(d) * valve._split_horner(a, (d - centre) * inv_h) - law(d)) / law(d)
+        worst = max(abs(math.sqrt(d) * valve.split_horner(a, (d - centre) * inv_h) - law(d)) / law(d)
                     for d in drops)
     assert worst <= valve.SUBSONIC_FIT_TOLERANCE
     ends = {"laminar": (lo, float(valve.isentropic_shape(r_lam, gamma))),
             "choked": (hi, float(valve.choked_coefficient(gamma)))}
     for d, value in ends.values():
-        assert math.sqrt(d) * valve._split_horner(a, (d - centre) * inv_h) == pytest.approx(value, rel=5e-16)
+        assert math.sqrt(d) * valve.split_horner(a, (d - centre) * inv_h) == pytest.approx(value, rel=5e-16)
     d = sp.Symbol("d", positive=True)
     design = valve.design_flow_shape(d, gamma, r_lam)
     assert not design.atoms(log1p, expm1, sp.log, sp.exp)

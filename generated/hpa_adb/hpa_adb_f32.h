@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
+ * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -295,7 +295,7 @@ int hpa_adb_f32_controller_init(const float *in, float *out);
  *   operations: 2187 (add 600, mul 574, div 120, sqrt 10, transcendental 45, compare 476, select 362) */
 #define HPA_ADB_F32_CONTROLLER_STEP_N_IN 32
 #define HPA_ADB_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 170  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 153  /* scalar temporaries on the stack */
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1
@@ -376,7 +376,7 @@ int hpa_adb_f32_controller_step(const float *in, float *out);
  *   operations: 289 (add 91, mul 104, div 14, sqrt 6, transcendental 4, compare 42, select 28) */
 #define HPA_ADB_F32_DESIGN_FLOWS_N_IN 3
 #define HPA_ADB_F32_DESIGN_FLOWS_N_OUT 2
-#define HPA_ADB_F32_DESIGN_FLOWS_N_WORK 49  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_DESIGN_FLOWS_N_WORK 29  /* scalar temporaries on the stack */
 #define HPA_ADB_F32_DESIGN_FLOWS_IN_P1 0
 #define HPA_ADB_F32_DESIGN_FLOWS_IN_P2 1
 #define HPA_ADB_F32_DESIGN_FLOWS_IN_U 2

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     abfb67ebcc74dfe04f90366c45b3ec53f100de06fc7c30244c1dd63987b78588
- * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
+ * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -302,7 +302,7 @@ int hpa_im_adb_controller_init(const double *in, double *out);
  *   operations: 2178 (add 584, mul 551, div 108, sqrt 10, transcendental 45, compare 524, select 356) */
 #define HPA_IM_ADB_CONTROLLER_STEP_N_IN 42
 #define HPA_IM_ADB_CONTROLLER_STEP_N_OUT 45
-#define HPA_IM_ADB_CONTROLLER_STEP_N_WORK 180  /* scalar temporaries on the stack */
+#define HPA_IM_ADB_CONTROLLER_STEP_N_WORK 163  /* scalar temporaries on the stack */
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     ccc66fc322b149d46192091005d2074ab3e1db5cdb10ca5d785e4dd716d46381
- * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
+ * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -302,7 +302,7 @@ int hpa_im_iso_f32_controller_init(const float *in, float *out);
  *   operations: 1566 (add 437, mul 331, div 57, sqrt 6, transcendental 7, compare 428, select 300) */
 #define HPA_IM_ISO_F32_CONTROLLER_STEP_N_IN 42
 #define HPA_IM_ISO_F32_CONTROLLER_STEP_N_OUT 45
-#define HPA_IM_ISO_F32_CONTROLLER_STEP_N_WORK 159  /* scalar temporaries on the stack */
+#define HPA_IM_ISO_F32_CONTROLLER_STEP_N_WORK 142  /* scalar temporaries on the stack */
 #define HPA_IM_ISO_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_IM_ISO_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_IM_ISO_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

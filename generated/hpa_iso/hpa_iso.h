@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     129b7034976557a17450af6305ddf6310e0e8e20b6a3aecd55768df088369040
- * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
+ * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -295,7 +295,7 @@ int hpa_iso_controller_init(const double *in, double *out);
  *   operations: 1568 (add 453, mul 346, div 70, sqrt 6, transcendental 7, compare 380, select 306) */
 #define HPA_ISO_CONTROLLER_STEP_N_IN 32
 #define HPA_ISO_CONTROLLER_STEP_N_OUT 35
-#define HPA_ISO_CONTROLLER_STEP_N_WORK 146  /* scalar temporaries on the stack */
+#define HPA_ISO_CONTROLLER_STEP_N_WORK 133  /* scalar temporaries on the stack */
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE_XV_DOT 1
@@ -376,7 +376,7 @@ int hpa_iso_controller_step(const double *in, double *out);
  *   operations: 275 (add 91, mul 98, div 12, sqrt 4, compare 42, select 28) */
 #define HPA_ISO_DESIGN_FLOWS_N_IN 3
 #define HPA_ISO_DESIGN_FLOWS_N_OUT 2
-#define HPA_ISO_DESIGN_FLOWS_N_WORK 45  /* scalar temporaries on the stack */
+#define HPA_ISO_DESIGN_FLOWS_N_WORK 25  /* scalar temporaries on the stack */
 #define HPA_ISO_DESIGN_FLOWS_IN_P1 0
 #define HPA_ISO_DESIGN_FLOWS_IN_P2 1
 #define HPA_ISO_DESIGN_FLOWS_IN_U 2

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     f39c803f5c744aba5b71210aa9989a039ca4678bd999a70d938733a215b8a5b9
- * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
+ * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -295,7 +295,7 @@ int hpa_rs_iso_f32_controller_init(const float *in, float *out);
  *   operations: 1624 (add 455, mul 346, div 70, sqrt 6, transcendental 7, compare 430, select 310) */
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_RS_ISO_F32_CONTROLLER_STEP_N_WORK 147  /* scalar temporaries on the stack */
+#define HPA_RS_ISO_F32_CONTROLLER_STEP_N_WORK 130  /* scalar temporaries on the stack */
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

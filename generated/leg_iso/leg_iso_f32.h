@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     832ea9e0c3e15815f8a35eafbc6c66db7c3766d3d448e380157301f57191754d
- * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
+ * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
  * Arithmetic operations per function:
  *   valve_flow_hip                   40
  *   valve_flows_hip                 134
@@ -594,7 +594,7 @@ int leg_iso_f32_controller_init(const float *in, float *out);
  *   operations: 5875 (add 1745, mul 1299, div 269, sqrt 34, transcendental 67, compare 1488, select 973) */
 #define LEG_ISO_F32_CONTROLLER_STEP_N_IN 106
 #define LEG_ISO_F32_CONTROLLER_STEP_N_OUT 112
-#define LEG_ISO_F32_CONTROLLER_STEP_N_WORK 317  /* scalar temporaries on the stack */
+#define LEG_ISO_F32_CONTROLLER_STEP_N_WORK 321  /* scalar temporaries on the stack */
 #define LEG_ISO_F32_CONTROLLER_STEP_IN_STATE 0
 #define LEG_ISO_F32_CONTROLLER_STEP_IN_STATE_QV1 0
 #define LEG_ISO_F32_CONTROLLER_STEP_IN_STATE_QV2 1

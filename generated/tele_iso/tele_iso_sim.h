@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     a3dd1251d02f9c3ae24678313ac5728bdcfc0f6ada16fc8aef965e4fa5022515
- * generator hash: eb0b9c4dd4a9955adc7abc9a5e794a02d997d07c03fd1111082d363a335d7e7c
+ * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
  * Arithmetic operations per function:
  *   plant_step                    81216
  *   plant_init                       94
