@@ -236,7 +236,7 @@ class Design:
 
         n_exact = sp.Integer(1) if self.process == "isothermal" else gas.gamma
         polynomial = sp.Function("subsonic_shape")
-        self.flux = function("flux", (Pu, Pd, Tu), valve.mass_flux(Pu, Pd, Tu, gas, r_lam, design=True,
+        self.flux = function("flux", (Pu, Pd, Tu), valve.mass_flux(Pu, Pd, Tu, gas, r_lam, fit_ratio=r_lam,
                                                                   polynomial=polynomial),
                              {"subsonic_shape": subsonic_shape(gas.gamma, r_lam)})
         self.temperature = function("T", (P,), chamber.temperature(P, self.process, gas) + 0 * P)

@@ -64,7 +64,8 @@ import sympy as sp
 
 from .actuator import Cylinder
 from .gas import Gas
-from .valve import ISO_LARGEST_CRITICAL_RATIO, ISO_SUBSONIC_INDEX, datasheet, iso6358_mass_flux, mass_flux
+from .valve import (ISO_LARGEST_CRITICAL_RATIO, ISO_SUBSONIC_INDEX, PLANT_FIT_RATIO, datasheet, iso6358_mass_flux,
+                    mass_flux)
 
 N_SUBSTEPS = 20  # RK4 sub-steps per plant_step call: 50 us at a 1 kHz control rate
 
@@ -171,13 +172,15 @@ class Rig:
 
 
 def flux_function(model) -> ca.Function:
-    """``psi(Pu, Pd, Tu, r_lam)``: ``valve.mass_flux`` [S 3.26-3.28] as a CasADi function of its arguments."""
+    """``psi(Pu, Pd, Tu, r_lam)``: ``valve.mass_flux`` [S 3.26-3.28] as a CasADi function of its arguments,
+    its subsonic branch the polynomial fitted down to ``d = 0`` (``valve.PLANT_FIT_RATIO``: any laminar
+    ratio the plant accepts)."""
     from .translate import Translator
 
     gas = Gas.from_model(model)
     Pu, Pd, Tu, r = sp.symbols("Pu Pd Tu r_lam", real=True)
     args = [ca.SX.sym(n) for n in ("Pu", "Pd", "Tu", "r_lam")]
-    psi = Translator(dict(zip((Pu, Pd, Tu, r), args)))(mass_flux(Pu, Pd, Tu, gas, r))
+    psi = Translator(dict(zip((Pu, Pd, Tu, r), args)))(mass_flux(Pu, Pd, Tu, gas, r, fit_ratio=PLANT_FIT_RATIO))
     return ca.Function("psi", args, [psi])
 
 

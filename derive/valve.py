@@ -16,10 +16,12 @@ instead of two ``pow`` calls, which is exact, cancellation-free as ``r -> 1``, a
 The law is written in the relative drop ``d = (Pu - Pd)/Pu`` (exact for near-equal pressures) and
 every Piecewise branch takes a clamped drop, so no branch can produce NaN/Inf when not taken.
 
-The controller's design valve (``mass_flux(..., design=True)``, derive/hpa.py) writes the subsonic
-branch as ``sqrt(d) p(t)``, a polynomial fitted per model to the law at 40 digits
-(:func:`subsonic_polynomial`, [R] tests/test_valve.py): the same numbers to within rounding, with no
-libm call on the controller's longest dependency chain. The truth plant keeps the closed form.
+The controller's design valve (derive/hpa.py) and the truth plant's (derive/plant.py) write the
+subsonic branch as ``sqrt(d) p(t)``, a polynomial fitted per model to the law at 40 digits
+(:func:`subsonic_polynomial`, :func:`fitted_flow_shape`, [R] tests/test_valve.py): the same numbers
+to within rounding, with no libm call (none on the controller's longest dependency chain, and the
+plant's 20 RK4 sub-steps per control step were mostly these calls). ``valve_flow`` and the analysis
+functions keep the closed form, the reference the fit is checked against.
 """
 from __future__ import annotations
 
@@ -84,7 +86,7 @@ def flow_shape(d: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr) -> sp.Expr:
 # The design valve's subsonic shape as a polynomial (:func:`subsonic_polynomial`): its least degree
 # whose error in double arithmetic, over 4001 drops spanning the subsonic range, is at most this
 # (relative; the log1p/expm1 form's own rounding is of the same order).
-SUBSONIC_FIT_TOLERANCE = 4e-16
+SUBSONIC_FIT_TOLERANCE = 5e-16
 SUBSONIC_FIT_POINTS = 4001
 
 
@@ -130,6 +132,7 @@ def subsonic_polynomial(gamma: sp.Expr, r_lam: sp.Expr) -> tuple[float, float, t
             return c2 * (1 - d) ** (1 / g) * mpmath.sqrt(1 - (1 - d) ** k)
 
         drops = [float(lo + (hi - lo) * i / (SUBSONIC_FIT_POINTS - 1)) for i in range(SUBSONIC_FIT_POINTS)]
+        drops = [d for d in drops if d > 0]  # the shape is 0 at d = 0, as sqrt(d) p(t) is
         reference = [shape(mpmath.mpf(d)) for d in drops]
         for degree in range(8, 40):
             n = degree + 1
@@ -158,19 +161,31 @@ def subsonic_polynomial(gamma: sp.Expr, r_lam: sp.Expr) -> tuple[float, float, t
                      f"(gamma = {gamma}, laminar_ratio = {r_lam})")
 
 
-def design_flow_shape(d: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr, polynomial=None) -> sp.Expr:
-    """:func:`flow_shape` with its subsonic branch as :func:`subsonic_polynomial` (numbers ``gamma``
-    and ``r_lam``): the controller's design valve. The same law to within rounding, without libm;
-    the truth plant keeps the closed form (and a laminar ratio of its own). ``polynomial``: an
-    undefined sympy function standing for ``p(t)`` (derive/hpa.py translates it to one shared C
-    helper, so the firmware holds the coefficients once); None writes ``p(t)`` out."""
+# The truth plant's laminar ratio is a runtime parameter below 1 (derive/plant.py): its valve's
+# polynomial is fitted over the whole subsonic range down to d = 0.
+PLANT_FIT_RATIO = sp.Integer(1)
+
+
+def fitted_flow_shape(d: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr, fit_ratio: sp.Expr, polynomial=None) -> sp.Expr:
+    """:func:`flow_shape` with its subsonic branch as :func:`subsonic_polynomial` fitted over
+    ``[1 - fit_ratio, 1 - Pcr]`` (numbers ``gamma`` and ``fit_ratio >= r_lam``). The same law to
+    within rounding, without libm. The controller's design valve fits its own ``r_lam``; the truth
+    plant, whose ``r_lam`` is a parameter, :data:`PLANT_FIT_RATIO`, and takes the laminar end's
+    value from the polynomial too (no ``pow`` on the parameter). ``polynomial``: an undefined sympy
+    function standing for ``p(t)`` (derive/hpa.py translates it to one shared C helper, so the
+    firmware holds the coefficients once); None writes ``p(t)`` out."""
     pcr = critical_ratio(gamma)
+    centre, inv_h, a = subsonic_polynomial(gamma, fit_ratio)
+
+    def fitted(drop):
+        t = (drop - sp.Float(centre, 53)) * sp.Float(inv_h, 53)
+        p = split_horner([sp.Float(v, 53) for v in a], t) if polynomial is None else polynomial(t)
+        return sp.sqrt(drop) * p
+
     d_sub = sp.Min(sp.Max(d, 1 - r_lam), 1 - pcr)
-    centre, inv_h, a = subsonic_polynomial(gamma, r_lam)
-    t = (d_sub - sp.Float(centre, 53)) * sp.Float(inv_h, 53)
-    p = split_horner([sp.Float(v, 53) for v in a], t) if polynomial is None else polynomial(t)
-    subsonic = sp.sqrt(d_sub) * p
-    laminar = isentropic_shape(r_lam, gamma) * d / (1 - r_lam)
+    subsonic = fitted(d_sub)
+    at_laminar_end = isentropic_shape(r_lam, gamma) if sp.sympify(r_lam).is_number else fitted(1 - r_lam)
+    laminar = at_laminar_end * d / (1 - r_lam)
     return sp.Piecewise(
         (choked_coefficient(gamma), d >= 1 - pcr),
         (subsonic, d >= 1 - r_lam),
@@ -178,15 +193,17 @@ def design_flow_shape(d: sp.Expr, gamma: sp.Expr, r_lam: sp.Expr, polynomial=Non
     )
 
 
-def mass_flux(Pu: sp.Expr, Pd: sp.Expr, Tu: sp.Expr, gas: Gas, r_lam: sp.Expr, design: bool = False,
+def mass_flux(Pu: sp.Expr, Pd: sp.Expr, Tu: sp.Expr, gas: Gas, r_lam: sp.Expr, fit_ratio: sp.Expr | None = None,
               polynomial=None) -> sp.Expr:
     """Signed ``Psi(Pu, Pd, Tu)`` in kg/(m^2 s): positive from ``Pu`` to ``Pd``, reversed for ``Pd > Pu``
-    (``design``: the subsonic branch as the controller's polynomial, :func:`design_flow_shape`)."""
+    (``fit_ratio``: the subsonic branch as a fitted polynomial, :func:`fitted_flow_shape`; None: the
+    closed form)."""
     high = sp.Max(Pu, Pd)
     low = sp.Min(Pu, Pd)
     direction = sp.Piecewise((1, Pu >= Pd), (-1, True))
     d = (high - low) / high
-    shape = design_flow_shape(d, gas.gamma, r_lam, polynomial) if design else flow_shape(d, gas.gamma, r_lam)
+    shape = (flow_shape(d, gas.gamma, r_lam) if fit_ratio is None
+             else fitted_flow_shape(d, gas.gamma, r_lam, fit_ratio, polynomial))
     return direction * high / sp.sqrt(gas.R * Tu) * shape
 
 

@@ -92,20 +92,24 @@ def test_emitted_subsonic_form_equals_the_textbook_law():
         assert abs(a - b) < 1e-35 * abs(b)
 
 
-@pytest.mark.parametrize("gamma, r_lam", [(sp.Rational(7, 5), sp.Rational(995, 1000)),
-                                          (sp.Rational(5, 3), sp.Rational(99, 100))], ids=["air", "helium"])
-def test_design_subsonic_polynomial_is_the_law_to_rounding(gamma, r_lam):
-    """[R] The controller's design valve (valve.design_flow_shape): its subsonic branch, the polynomial
-    of valve.subsonic_polynomial evaluated in double as the C does, is the law within
+@pytest.mark.parametrize("gamma, fit_ratio", [(sp.Rational(7, 5), sp.Rational(995, 1000)),
+                                              (sp.Rational(5, 3), sp.Rational(99, 100)),
+                                              (sp.Rational(7, 5), valve.PLANT_FIT_RATIO)],
+                         ids=["air", "helium", "air, the plant's fit down to d = 0"])
+def test_fitted_subsonic_polynomial_is_the_law_to_rounding(gamma, fit_ratio):
+    """[R] valve.fitted_flow_shape, the controller's design valve (fitted to its laminar ratio) and the
+    truth plant's (fitted down to d = 0, any laminar ratio): its subsonic branch, the polynomial of
+    valve.subsonic_polynomial evaluated in double as the C does, is the law within
     SUBSONIC_FIT_TOLERANCE relative at 3000 drops the fit never saw (40-digit reference), meets the
-    choked and laminar branches at the ends to rounding, and calls no libm."""
+    choked and laminar branches at the ends to rounding, and calls no libm; with a symbolic laminar
+    ratio (the plant's parameter) the laminar end's value comes from the polynomial too."""
     import mpmath
     from sympy.codegen.cfunctions import expm1, log1p
 
-    centre, inv_h, a = valve.subsonic_polynomial(gamma, r_lam)
-    lo, hi = float(1 - r_lam), float(1 - valve.critical_ratio(gamma))
+    centre, inv_h, a = valve.subsonic_polynomial(gamma, fit_ratio)
+    lo, hi = float(1 - fit_ratio), float(1 - valve.critical_ratio(gamma))
     rng = np.random.default_rng(7)
-    drops = np.concatenate([[lo, hi], rng.uniform(lo, hi, 3000)])
+    drops = np.concatenate([[max(lo, 1e-12), hi], rng.uniform(lo, hi, 3000)])
     with mpmath.workdps(40):
         def law(d):
             return float(valve.isentropic_shape(1 - sp.Float(d, 60), gamma).evalf(40))
@@ -113,16 +117,19 @@ def test_design_subsonic_polynomial_is_the_law_to_rounding(gamma, r_lam):
         worst = max(abs(math.sqrt(d) * valve.split_horner(a, (d - centre) * inv_h) - law(d)) / law(d)
                     for d in drops)
     assert worst <= valve.SUBSONIC_FIT_TOLERANCE
-    ends = {"laminar": (lo, float(valve.isentropic_shape(r_lam, gamma))),
-            "choked": (hi, float(valve.choked_coefficient(gamma)))}
-    for d, value in ends.values():
-        assert math.sqrt(d) * valve.split_horner(a, (d - centre) * inv_h) == pytest.approx(value, rel=5e-16)
-    d = sp.Symbol("d", positive=True)
-    design = valve.design_flow_shape(d, gamma, r_lam)
-    assert not design.atoms(log1p, expm1, sp.log, sp.exp)
-    for value in (0.001, lo, 0.2, hi, 0.8):  # the same branches as the closed form
-        assert float(design.subs(d, value)) == pytest.approx(float(valve.flow_shape(d, gamma, r_lam).subs(d, value)),
-                                                            rel=5e-16)
+    assert math.sqrt(hi) * valve.split_horner(a, (hi - centre) * inv_h) == pytest.approx(
+        float(valve.choked_coefficient(gamma)), rel=5e-16)
+    d, r = sp.Symbol("d", positive=True), sp.Symbol("r_lam", positive=True)
+    for r_lam in {fit_ratio, sp.Rational(95, 100)} - {sp.Integer(1)}:
+        fitted = valve.fitted_flow_shape(d, gamma, r_lam, fit_ratio)
+        symbolic = valve.fitted_flow_shape(d, gamma, r, fit_ratio).subs(r, r_lam)
+        assert not (fitted.atoms(log1p, expm1, sp.log, sp.exp) or symbolic.atoms(log1p, expm1, sp.log, sp.exp))
+        for value in (0.001, float(1 - r_lam), 0.2, hi, 0.8):  # the same branches as the closed form
+            if value < lo:
+                continue
+            want = float(valve.flow_shape(d, gamma, r_lam).subs(d, value))
+            assert float(fitted.subs(d, value)) == pytest.approx(want, rel=5e-16)
+            assert float(symbolic.subs(d, value)) == pytest.approx(want, rel=5e-16)
 
 
 def test_three_two_valve_meters_one_chamber_from_the_given_supply():

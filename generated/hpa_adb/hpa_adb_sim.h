@@ -3,9 +3,9 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
+ * generator hash: f2591d5b7e4865c204325d5ec27bb041fc99296d9e0e81bdf75b51288a8df70f
  * Arithmetic operations per function:
- *   plant_step                    41460
+ *   plant_step                    53560
  *   plant_init                       73
  */
 /* ========================================================================================== */
@@ -21,10 +21,10 @@ extern "C" {
 /* hpa_adb_sim_plant_step: truth plant of the rig: 20 fixed RK4 sub-steps of dt/20 with energy accumulators. [R] tests/test_plant.py
  *   in:  state[16] (mixed), u_cmd (m^2), env[2] (mixed), params[27] (mixed)
  *   out: next_state[16] (mixed), y[13] (mixed)
- *   operations: 41460 (20 steps of 2070 in a loop) (add 12413, mul 11139, div 3883, sqrt 820, transcendental 1280, compare 6458, select 5467) */
+ *   operations: 53560 (20 steps of 2675 in a loop) (add 18353, mul 18559, div 3483, sqrt 820, transcendental 420, compare 6458, select 5467) */
 #define HPA_ADB_SIM_PLANT_STEP_N_IN 46
 #define HPA_ADB_SIM_PLANT_STEP_N_OUT 29
-#define HPA_ADB_SIM_PLANT_STEP_N_WORK 194  /* scalar temporaries on the stack */
+#define HPA_ADB_SIM_PLANT_STEP_N_WORK 212  /* scalar temporaries on the stack */
 #define HPA_ADB_SIM_PLANT_STEP_IN_STATE 0
 #define HPA_ADB_SIM_PLANT_STEP_IN_STATE_X 0
 #define HPA_ADB_SIM_PLANT_STEP_IN_STATE_XDOT 1

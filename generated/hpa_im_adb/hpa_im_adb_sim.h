@@ -3,9 +3,9 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     abfb67ebcc74dfe04f90366c45b3ec53f100de06fc7c30244c1dd63987b78588
- * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
+ * generator hash: f2591d5b7e4865c204325d5ec27bb041fc99296d9e0e81bdf75b51288a8df70f
  * Arithmetic operations per function:
- *   plant_step                    46165
+ *   plant_step                    58265
  *   plant_init                       77
  */
 /* ========================================================================================== */
@@ -21,10 +21,10 @@ extern "C" {
 /* hpa_im_adb_sim_plant_step: truth plant of the rig (3/2 pair valve, a reservoir behind a regulator): 20 fixed RK4 sub-steps of dt/20 with energy and mass accumulators. [R] THEORY §3.3, §9; tests/test_reservoir_plant.py
  *   in:  state[22] (mixed), u_cmd[2] (m^2), env[2] (mixed), params[31] (mixed)
  *   out: next_state[22] (mixed), y[18] (mixed)
- *   operations: 46165 (20 steps of 2304 in a loop) (add 14719, mul 12408, div 4447, sqrt 820, transcendental 1282, compare 6922, select 5567) */
+ *   operations: 58265 (20 steps of 2909 in a loop) (add 20659, mul 19828, div 4047, sqrt 820, transcendental 422, compare 6922, select 5567) */
 #define HPA_IM_ADB_SIM_PLANT_STEP_N_IN 57
 #define HPA_IM_ADB_SIM_PLANT_STEP_N_OUT 40
-#define HPA_IM_ADB_SIM_PLANT_STEP_N_WORK 237  /* scalar temporaries on the stack */
+#define HPA_IM_ADB_SIM_PLANT_STEP_N_WORK 255  /* scalar temporaries on the stack */
 #define HPA_IM_ADB_SIM_PLANT_STEP_IN_STATE 0
 #define HPA_IM_ADB_SIM_PLANT_STEP_IN_STATE_X 0
 #define HPA_IM_ADB_SIM_PLANT_STEP_IN_STATE_XDOT 1

@@ -3,9 +3,9 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     4fc43b991c9f86a269da7292f90abe5ea5f61129127654cf7b69a50a96780c25
- * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
+ * generator hash: f2591d5b7e4865c204325d5ec27bb041fc99296d9e0e81bdf75b51288a8df70f
  * Arithmetic operations per function:
- *   plant_step                    44005
+ *   plant_step                    56105
  *   plant_init                       77
  */
 /* ========================================================================================== */
@@ -21,10 +21,10 @@ extern "C" {
 /* hpa_rs_adb_sim_plant_step: truth plant of the rig (5/3 valve, a reservoir behind a regulator): 20 fixed RK4 sub-steps of dt/20 with energy and mass accumulators. [R] THEORY §3.3, §9; tests/test_reservoir_plant.py
  *   in:  state[21] (mixed), u_cmd (m^2), env[2] (mixed), params[31] (mixed)
  *   out: next_state[21] (mixed), y[18] (mixed)
- *   operations: 44005 (20 steps of 2196 in a loop) (add 13819, mul 11848, div 4047, sqrt 820, transcendental 1282, compare 6722, select 5467) */
+ *   operations: 56105 (20 steps of 2801 in a loop) (add 19759, mul 19268, div 3647, sqrt 820, transcendental 422, compare 6722, select 5467) */
 #define HPA_RS_ADB_SIM_PLANT_STEP_N_IN 55
 #define HPA_RS_ADB_SIM_PLANT_STEP_N_OUT 39
-#define HPA_RS_ADB_SIM_PLANT_STEP_N_WORK 229  /* scalar temporaries on the stack */
+#define HPA_RS_ADB_SIM_PLANT_STEP_N_WORK 247  /* scalar temporaries on the stack */
 #define HPA_RS_ADB_SIM_PLANT_STEP_IN_STATE 0
 #define HPA_RS_ADB_SIM_PLANT_STEP_IN_STATE_X 0
 #define HPA_RS_ADB_SIM_PLANT_STEP_IN_STATE_XDOT 1

@@ -3,9 +3,9 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
+ * generator hash: f2591d5b7e4865c204325d5ec27bb041fc99296d9e0e81bdf75b51288a8df70f
  * Arithmetic operations per function:
- *   plant_step                    41543
+ *   plant_step                    53643
  *   plant_init                       77
  */
 /* ========================================================================================== */
@@ -21,10 +21,10 @@ extern "C" {
 /* hpa_vertical_sim_plant_step: truth plant of the rig: 20 fixed RK4 sub-steps of dt/20 with energy accumulators. [R] tests/test_plant.py
  *   in:  state[16] (mixed), u_cmd (m^2), env[2] (mixed), params[27] (mixed)
  *   out: next_state[16] (mixed), y[13] (mixed)
- *   operations: 41543 (20 steps of 2074 in a loop) (add 12494, mul 11141, div 3883, sqrt 820, transcendental 1280, compare 6458, select 5467) */
+ *   operations: 53643 (20 steps of 2679 in a loop) (add 18434, mul 18561, div 3483, sqrt 820, transcendental 420, compare 6458, select 5467) */
 #define HPA_VERTICAL_SIM_PLANT_STEP_N_IN 46
 #define HPA_VERTICAL_SIM_PLANT_STEP_N_OUT 29
-#define HPA_VERTICAL_SIM_PLANT_STEP_N_WORK 195  /* scalar temporaries on the stack */
+#define HPA_VERTICAL_SIM_PLANT_STEP_N_WORK 213  /* scalar temporaries on the stack */
 #define HPA_VERTICAL_SIM_PLANT_STEP_IN_STATE 0
 #define HPA_VERTICAL_SIM_PLANT_STEP_IN_STATE_X 0
 #define HPA_VERTICAL_SIM_PLANT_STEP_IN_STATE_XDOT 1

@@ -3,9 +3,9 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     502c037c663d9507f6a314d638968e011919fe2733a5cc57e0ea0dbce81cf180
- * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
+ * generator hash: f2591d5b7e4865c204325d5ec27bb041fc99296d9e0e81bdf75b51288a8df70f
  * Arithmetic operations per function:
- *   plant_step                   175006
+ *   plant_step                   210146
  *   plant_init                      368
  */
 /* ========================================================================================== */
@@ -21,10 +21,10 @@ extern "C" {
 /* leg_adb_sim_plant_step: truth plant of the leg and its master: 20 fixed RK4 sub-steps of dt/20 with energy accumulators. [R] tests/test_leg_plant.py, tests/test_crawler_plant.py
  *   in:  state[56] (mixed), u_cmd[6] (mixed), env[9] (mixed), params[46] (mixed)
  *   out: next_state[56] (mixed), y[72] (mixed)
- *   operations: 175006 (20 steps of 8725 in a loop) (add 56984, mul 55713, div 16839, sqrt 2984, transcendental 5784, compare 19578, select 17124) */
+ *   operations: 210146 (20 steps of 10482 in a loop) (add 74124, mul 77373, div 15639, sqrt 2984, transcendental 3324, compare 19578, select 17124) */
 #define LEG_ADB_SIM_PLANT_STEP_N_IN 117
 #define LEG_ADB_SIM_PLANT_STEP_N_OUT 128
-#define LEG_ADB_SIM_PLANT_STEP_N_WORK 494  /* scalar temporaries on the stack */
+#define LEG_ADB_SIM_PLANT_STEP_N_WORK 512  /* scalar temporaries on the stack */
 #define LEG_ADB_SIM_PLANT_STEP_IN_STATE 0
 #define LEG_ADB_SIM_PLANT_STEP_IN_STATE_Q1 0
 #define LEG_ADB_SIM_PLANT_STEP_IN_STATE_Q2 1

@@ -3,9 +3,9 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
+ * generator hash: f2591d5b7e4865c204325d5ec27bb041fc99296d9e0e81bdf75b51288a8df70f
  * Arithmetic operations per function:
- *   plant_step                    81216
+ *   plant_step                   104836
  *   plant_init                       94
  */
 /* ========================================================================================== */
@@ -21,10 +21,10 @@ extern "C" {
 /* tele_adb_sim_plant_step: truth plant of the system: 20 fixed RK4 sub-steps of dt/20 with energy accumulators. [R] tests/test_coupled_plant.py
  *   in:  state[32] (mixed), u_cmd[2] (mixed), env[3] (mixed), params[30] (mixed)
  *   out: next_state[32] (mixed), y[24] (mixed)
- *   operations: 81216 (20 steps of 4056 in a loop) (add 24222, mul 21811, div 7565, sqrt 1620, transcendental 2480, compare 12586, select 10932) */
+ *   operations: 104836 (20 steps of 5237 in a loop) (add 35762, mul 36351, div 6765, sqrt 1620, transcendental 820, compare 12586, select 10932) */
 #define TELE_ADB_SIM_PLANT_STEP_N_IN 67
 #define TELE_ADB_SIM_PLANT_STEP_N_OUT 56
-#define TELE_ADB_SIM_PLANT_STEP_N_WORK 217  /* scalar temporaries on the stack */
+#define TELE_ADB_SIM_PLANT_STEP_N_WORK 235  /* scalar temporaries on the stack */
 #define TELE_ADB_SIM_PLANT_STEP_IN_STATE 0
 #define TELE_ADB_SIM_PLANT_STEP_IN_STATE_X_MASTER 0
 #define TELE_ADB_SIM_PLANT_STEP_IN_STATE_XDOT_MASTER 1

@@ -3,9 +3,9 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_electric.toml; edit that file or derive/ and run `make generate`.
  * model hash:     b7a6ba64b9b149198ade6b8ef25a6d9e6e93866b3e0d457a4c0d49a2e7f79b9a
- * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
+ * generator hash: f2591d5b7e4865c204325d5ec27bb041fc99296d9e0e81bdf75b51288a8df70f
  * Arithmetic operations per function:
- *   plant_step                    44624
+ *   plant_step                    56724
  *   plant_init                       72
  */
 /* ========================================================================================== */
@@ -21,10 +21,10 @@ extern "C" {
 /* tele_electric_sim_plant_step: truth plant of the system: 20 fixed RK4 sub-steps of dt/20 with energy accumulators. [R] tests/test_coupled_plant.py
  *   in:  state[21] (mixed), u_cmd[2] (mixed), env[3] (mixed), params[30] (mixed)
  *   out: next_state[21] (mixed), y[17] (mixed)
- *   operations: 44624 (20 steps of 2228 in a loop) (add 13993, mul 11961, div 3883, sqrt 820, transcendental 1280, compare 6980, select 5707) */
+ *   operations: 56724 (20 steps of 2833 in a loop) (add 19933, mul 19381, div 3483, sqrt 820, transcendental 420, compare 6980, select 5707) */
 #define TELE_ELECTRIC_SIM_PLANT_STEP_N_IN 56
 #define TELE_ELECTRIC_SIM_PLANT_STEP_N_OUT 38
-#define TELE_ELECTRIC_SIM_PLANT_STEP_N_WORK 200  /* scalar temporaries on the stack */
+#define TELE_ELECTRIC_SIM_PLANT_STEP_N_WORK 218  /* scalar temporaries on the stack */
 #define TELE_ELECTRIC_SIM_PLANT_STEP_IN_STATE 0
 #define TELE_ELECTRIC_SIM_PLANT_STEP_IN_STATE_X_MASTER 0
 #define TELE_ELECTRIC_SIM_PLANT_STEP_IN_STATE_XDOT_MASTER 1

@@ -3,9 +3,9 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_plate4.toml; edit that file or derive/ and run `make generate`.
  * model hash:     aa955e07a77d18fd0b19dcb4f8cd9b7af95e59e3c255f3590e88443d3f8b4dd0
- * generator hash: a601fa53372dc0709974e94a92489b94341a6d155579866e7405342436e98a97
+ * generator hash: f2591d5b7e4865c204325d5ec27bb041fc99296d9e0e81bdf75b51288a8df70f
  * Arithmetic operations per function:
- *   plant_step                   204454
+ *   plant_step                   262634
  *   plant_init                      157
  */
 /* ========================================================================================== */
@@ -21,10 +21,10 @@ extern "C" {
 /* tele_plate4_sim_plant_step: truth plant of the system: 20 fixed RK4 sub-steps of dt/20 with energy accumulators. [R] tests/test_coupled_plant.py
  *   in:  state[83] (mixed), u_cmd[5] (mixed), env[7] (mixed), params[50] (mixed)
  *   out: next_state[83] (mixed), y[60] (mixed)
- *   operations: 204454 (20 steps of 10211 in a loop) (add 61987, mul 54896, div 18931, sqrt 4020, transcendental 6080, compare 31132, select 27408) */
+ *   operations: 262634 (20 steps of 13120 in a loop) (add 90327, mul 90796, div 16931, sqrt 4020, transcendental 2020, compare 31132, select 27408) */
 #define TELE_PLATE4_SIM_PLANT_STEP_N_IN 145
 #define TELE_PLATE4_SIM_PLANT_STEP_N_OUT 143
-#define TELE_PLATE4_SIM_PLANT_STEP_N_WORK 440  /* scalar temporaries on the stack */
+#define TELE_PLATE4_SIM_PLANT_STEP_N_WORK 460  /* scalar temporaries on the stack */
 #define TELE_PLATE4_SIM_PLANT_STEP_IN_STATE 0
 #define TELE_PLATE4_SIM_PLANT_STEP_IN_STATE_X_MASTER 0
 #define TELE_PLATE4_SIM_PLANT_STEP_IN_STATE_XDOT_MASTER 1
