@@ -78,7 +78,9 @@ PRESSURES = [(2e5, 3e5), (4.5e5, 1.6e5), (1.2e5, 5.5e5), (5.9e5, 1.02e5)]
 @pytest.mark.parametrize("golden_model", sorted(p.stem for p in GOLDEN_DIR.glob("*.json")))
 def test_defaults_reproduce_the_golden_plant_bit_for_bit(golden_model):
     """plant_step and plant_init at the committed golden points (taken before the mismatch was
-    added; the new elements take their defaults) give exactly the committed numbers."""
+    added; the new elements take their defaults) give exactly the committed numbers. Their outputs
+    were re-recorded once since, at the same points, when the plant's valve took the fitted
+    subsonic polynomial (derive/valve.py; at most 4.7e-16 relative, 8 of the numbers moved by an ulp)."""
     from runtime import load
 
     golden = json.loads((GOLDEN_DIR / f"{golden_model}.json").read_text())
