@@ -24,6 +24,8 @@ every form with THEORY's, the rate laws and the quadratures are proved in verify
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import casadi as ca
 import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
@@ -277,6 +279,26 @@ def port_fluxes(P1, P2, T1, T2, u, Ps, gas: Gas, r_lam):
             mass_flux(pick(P2, Ps), pick(Po, P2), T2, gas, r_lam))
 
 
+class _Substituted(Mapping):
+    """The staged outputs with every intermediate substituted (:meth:`_Staged.full`), each built on
+    first use: they are the tests' and the benchmark's sympy reference, while the C comes from the
+    staged CasADi graph, so generating (and ``check-generated``) never pays sympy's substitution."""
+
+    def __init__(self, staged: "_Staged", exprs: dict):
+        self._staged, self._exprs, self._done = staged, exprs, {}
+
+    def __getitem__(self, key):
+        if key not in self._done:
+            self._done[key] = self._staged.full(self._exprs[key])
+        return self._done[key]
+
+    def __iter__(self):
+        return iter(self._exprs)
+
+    def __len__(self):
+        return len(self._exprs)
+
+
 class StagedSpec:
     """Factory of a FunctionSpec built from a :class:`_Staged`: the C from the staged CasADi graph,
     and (closed form) the substituted sympy expressions as the reference the tests compare with."""
@@ -290,7 +312,7 @@ class StagedSpec:
             return FunctionSpec(name=name, doc=doc, source=source, inputs=inputs, outputs=outputs,
                                 casadi_outputs=build)
         spec = FunctionSpec(name=name, doc=doc, source=source, inputs=inputs, outputs=outputs,
-                            symbols=symbols, sympy_outputs={k: staged.full(e) for k, e in exprs.items()})
+                            symbols=symbols, sympy_outputs=_Substituted(staged, exprs))
         spec._function = _staged_function(spec, build)
         return spec
 

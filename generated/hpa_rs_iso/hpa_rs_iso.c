@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     f39c803f5c744aba5b71210aa9989a039ca4678bd999a70d938733a215b8a5b9
- * generator hash: f2591d5b7e4865c204325d5ec27bb041fc99296d9e0e81bdf75b51288a8df70f
+ * generator hash: 345d47a1ce32d6540cffa442c9f521589c5098890954791ad9682f8654a27f38
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134

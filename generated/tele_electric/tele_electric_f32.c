@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_electric.toml; edit that file or derive/ and run `make generate`.
  * model hash:     b7a6ba64b9b149198ade6b8ef25a6d9e6e93866b3e0d457a4c0d49a2e7f79b9a
- * generator hash: f2591d5b7e4865c204325d5ec27bb041fc99296d9e0e81bdf75b51288a8df70f
+ * generator hash: 345d47a1ce32d6540cffa442c9f521589c5098890954791ad9682f8654a27f38
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
