@@ -446,10 +446,18 @@ def interleaved_calls(instructions: dict[int, tuple], fused: dict[int, tuple], p
     Calls are ranked by their depth in the chain of calls that feed them (a root's first Halley
     step 1, the next 2, ...). Each rank's calls are emitted together, the first rank first, each
     just after the values it needs (its operand cone, those of the select sides it contains
-    included); the rest follow in CasADi's order. Two roots that do not depend on each other then
-    alternate step by step, so an out-of-order core overlaps their dependent chains (libm latency)
-    instead of running one after the other. Any order that respects the operands gives the same
-    values.
+    included). Two roots that do not depend on each other then alternate step by step, so an
+    out-of-order core overlaps their dependent chains (libm latency) instead of running one after
+    the other.
+
+    The rest follows for fewer spilled values: first the main line's libm calls, each after its
+    operand cone (a call clobbers every floating-point register on x86-64, so whatever is live
+    across it goes to the stack and back: the controllers' parameter-only ``exp`` then run before
+    the measurements are loaded), then the outputs in order, each just after the values it needs
+    that are not yet computed (a value is computed near its first use, not where CasADi's
+    construction order put it). Measured on the shipped closed loops: hpa_iso 1,544 -> 1,507 x86
+    instructions per call, hpa_adb 2,639 -> 2,588 (docs/performance.md, fifth round). Any order
+    that respects the operands gives the same values.
 
     A group of selects (``group_of``, :func:`lazy_regions`) is emitted as one block where its first
     member comes, after everything its members and their sides need; raises :class:`GroupCycle`
@@ -468,8 +476,6 @@ def interleaved_calls(instructions: dict[int, tuple], fused: dict[int, tuple], p
 
     grouped = {k for members in group_members.values() if len(members) > 1
                and any(side in kept for side in sides(members[0])) for k in members}
-    if len(calls) < 2 and not grouped:
-        return main
     position = {k: i for i, k in enumerate(main)}
     side_deps: dict[tuple, set[int]] = {}
 
@@ -528,7 +534,9 @@ def interleaved_calls(instructions: dict[int, tuple], fused: dict[int, tuple], p
     order: list[int] = []
     for level in sorted({rank[k] for k in calls}):
         cone_order([k for k in calls if rank[k] == level], done, order)
-    cone_order(main, done, order)
+    libm = [k for k in main if _OPS.get(instructions[k][0], (None, ))[0] == "transcendental"]
+    outputs = [k for k in main if instructions[k][0] == ca.OP_OUTPUT]
+    cone_order(libm + outputs + main, done, order)
     return order
 
 

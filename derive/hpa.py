@@ -604,18 +604,27 @@ def _unpack(vec, names):
     return {n: vec[i] for i, n in enumerate(names)}
 
 
-def _parameters(vec):
-    """The parameter vector by name, each clamped into :data:`PARAM_RANGES`; ``_clamped`` is true
-    when any was outside its range (or NaN), which sets status bit 128."""
-    out = {}
-    clamped = ca.SX(0)
-    for i, n in enumerate(DEFAULT_GAINS):
-        lo, hi = PARAM_RANGES[n]
-        out[n] = ca.fmin(ca.fmax(vec[i], lo), hi)  # emitted as selects: NaN goes to an end
-        # outside [lo, hi] or NaN exactly when the clamp moved it (NaN != anything): one comparison
-        clamped = ca.logic_or(clamped, out[n] != vec[i])
-    out["_clamped"] = clamped
+def clamped_parameters(vec, ranges: dict[str, tuple[float, float]]) -> dict:
+    """The parameter vector by name (the order of ``ranges``), each clamped into its ``(lo, hi)``
+    (emitted as selects: a NaN goes to an end); ``_clamped`` is true when any was outside its range
+    or NaN, which sets status bit 128 (every family's controller; tests/test_faults.py).
+
+    The test is ``sum |clamped - raw| != 0``: a difference of two doubles is zero only when they
+    are equal (gradual underflow), a sum of non-negative terms only when every term is, and a NaN
+    makes it NaN (not equal to zero). It is one subtraction, ``fabs`` and addition per parameter,
+    beside each clamp, where a comparison per parameter and an ``or`` chain kept every raw value
+    live to the end (docs/performance.md, fifth round)."""
+    out, moved = {}, ca.SX(0)
+    for i, (n, (lo, hi)) in enumerate(ranges.items()):
+        out[n] = ca.fmin(ca.fmax(vec[i], lo), hi)
+        moved = moved + ca.fabs(out[n] - vec[i])
+    out["_clamped"] = moved != 0
     return out
+
+
+def _parameters(vec):
+    """The parameter vector by name, each clamped into :data:`PARAM_RANGES` (:func:`clamped_parameters`)."""
+    return clamped_parameters(vec, {n: PARAM_RANGES[n] for n in DEFAULT_GAINS})
 
 
 def _components(model, info: dict, names) -> tuple[tuple[str, ...], tuple[str, ...]]:

@@ -222,13 +222,7 @@ def default_gains(model) -> dict[str, float]:
 
 
 def _parameters(vec, names):
-    out, clamped = {}, ca.SX(0)
-    for i, n in enumerate(names):
-        lo, hi = PARAM_RANGES[_base(n)]
-        out[n] = ca.fmin(ca.fmax(vec[i], lo), hi)
-        clamped = ca.logic_or(clamped, ca.logic_not(ca.logic_and(vec[i] >= lo, vec[i] <= hi)))
-    out["_clamped"] = clamped
-    return out
+    return hpa.clamped_parameters(vec, {n: PARAM_RANGES[_base(n)] for n in names})
 
 
 def _vec(d, prefix):

@@ -135,13 +135,7 @@ class Design(hpa.Design):
 def _parameters(vec, model):
     """The parameter vector by name, clamped into its ranges (a NaN goes to an end); ``_clamped`` sets bit 128."""
     rng = ranges(model)
-    out, clamped = {}, ca.SX(0)
-    for i, n in enumerate(gains(model)):
-        lo, hi = rng[n]
-        out[n] = ca.fmin(ca.fmax(vec[i], lo), hi)
-        clamped = ca.logic_or(clamped, ca.logic_not(ca.logic_and(vec[i] >= lo, vec[i] <= hi)))
-    out["_clamped"] = clamped
-    return out
+    return hpa.clamped_parameters(vec, {n: rng[n] for n in gains(model)})
 
 
 def _supply_ok(m):

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: 345d47a1ce32d6540cffa442c9f521589c5098890954791ad9682f8654a27f38
+ * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
  * Arithmetic operations per function:
  *   plant_step                    53560
  *   plant_init                       73
@@ -223,14 +223,31 @@ static int hpa_adb_sim_plant_step_substep(const double *in, double *out)
   int w2085, w2088, w2114, w2182, w2192, w2195, w2221, w2282, w2291, w2295, w2396, w2406;
   int w2409, w2435, w2493, w2503, w2506, w2532;
   (void)in;
-  w0 = in[0];
+  w6 = in[1];
+  w67 = in[22];
+  w68 = 1e-09;
+  w69 = (w67 > w68 ? w67 : w68);
+  w70 = w6 / w69;
+  w71 = tanh(w70);
+  w169 = in[40];
+  w16 = 1.0;
+  w121 = 0.9;
+  w53 = 0.0;
+  w135 = in[39];
+  w154 = (w135 > w53 ? w135 : w53);
+  w155 = (w154 < w121 ? w154 : w121);
+  w161 = w16 - w155;
+  w159 = in[29];
+  w162 = w16 - w159;
+  w7 = 2.0;
+  w173 = w162 / w161;
+  w174 = w7 - w173;
+  w175 = w162 * w174;
+  w176 = w175 / w161;
+  w177 = pow(w176, w169);
   w1 = in[19];
   w2 = 20.0;
   w3 = w1 / w2;
-  w4 = 6.0;
-  w5 = w3 / w4;
-  w6 = in[1];
-  w7 = 2.0;
   w8 = w3 / w7;
   w9 = 0.0008042477193189871;
   w10 = 287.05;
@@ -239,9 +256,9 @@ static int hpa_adb_sim_plant_step_substep(const double *in, double *out)
   w13 = (w11 > w12 ? w11 : w12);
   w14 = w10 * w13;
   w15 = in[3];
-  w16 = 1.0;
   w17 = (w15 > w16 ? w15 : w16);
   w18 = w14 * w17;
+  w0 = in[0];
   w19 = 0.008;
   w20 = w19 + w0;
   w21 = 1e-06;
@@ -276,7 +293,6 @@ static int hpa_adb_sim_plant_step_substep(const double *in, double *out)
   w50 = in[18];
   w51 = in[32];
   w52 = (w51 < w0);
-  w53 = 0.0;
   w54 = in[33];
   w55 = w0 - w51;
   w56 = w54 * w55;
@@ -290,11 +306,6 @@ static int hpa_adb_sim_plant_step_substep(const double *in, double *out)
   w64 = in[20];
   w65 = w64 * w6;
   w66 = in[21];
-  w67 = in[22];
-  w68 = 1e-09;
-  w69 = (w67 > w68 ? w67 : w68);
-  w70 = w6 / w69;
-  w71 = tanh(w70);
   w72 = w66 * w71;
   w73 = w65 + w72;
   w74 = w63 - w73;
@@ -322,8 +333,8 @@ static int hpa_adb_sim_plant_step_substep(const double *in, double *out)
   w96 = w92 / w95;
   w97 = w8 * w96;
   w98 = w6 + w97;
-  w99 = w98 + w98;
-  w100 = w6 + w99;
+  w801 = w98 / w69;
+  w802 = tanh(w801);
   w101 = in[35];
   w102 = w16 + w101;
   w103 = in[36];
@@ -341,7 +352,6 @@ static int hpa_adb_sim_plant_step_substep(const double *in, double *out)
   w118 = in[38];
   w119 = -0.5;
   w120 = (w118 > w119 ? w118 : w119);
-  w121 = 0.9;
   w122 = (w120 < w121 ? w120 : w121);
   w123 = w111 * w122;
   w124 = w117 - w123;
@@ -355,33 +365,21 @@ static int hpa_adb_sim_plant_step_substep(const double *in, double *out)
   w132 = w129 * w131;
   w133 = w16 + w132;
   w134 = w128 * w133;
-  w135 = in[39];
   w136 = (w53 <= w135);
   w137 = 0.04041489958575328;
   w138 = 600000.0;
   w139 = in[28];
   w140 = w138 + w139;
   w141 = (w24 > w140 ? w24 : w140);
-  w143 = (w24 <= w140);
   w146 = -1.0;
+  w143 = (w24 <= w140);
   w148 = w143 ? w16 : w146;
   w150 = (w24 < w140 ? w24 : w140);
   w151 = w141 - w150;
   w152 = w151 / w141;
   w153 = w16 - w152;
-  w154 = (w135 > w53 ? w135 : w53);
-  w155 = (w154 < w121 ? w154 : w121);
-  w159 = in[29];
   w160 = (w153 <= w159);
-  w161 = w16 - w155;
-  w162 = w16 - w159;
   w163 = (w162 > w152 ? w162 : w152);
-  w169 = in[40];
-  w173 = w162 / w161;
-  w174 = w7 - w173;
-  w175 = w162 * w174;
-  w176 = w175 / w161;
-  w177 = pow(w176, w169);
   w186 = 293.15;
   w189 = w143 ? w186 : w17;
   w190 = sqrt(w189);
@@ -1025,8 +1023,6 @@ static int hpa_adb_sim_plant_step_substep(const double *in, double *out)
   w798 = w50 - w797;
   w799 = w790 + w798;
   w800 = w64 * w98;
-  w801 = w98 / w69;
-  w802 = tanh(w801);
   w803 = w66 * w802;
   w804 = w800 + w803;
   w805 = w799 - w804;
@@ -1048,8 +1044,8 @@ static int hpa_adb_sim_plant_step_substep(const double *in, double *out)
   w821 = w820 / w95;
   w822 = w8 * w821;
   w823 = w6 + w822;
-  w824 = w823 + w823;
-  w825 = w100 + w824;
+  w1413 = w823 / w69;
+  w1414 = tanh(w1413);
   w826 = w112 - w115;
   w827 = (w106 > w3 ? w106 : w3);
   w828 = (w827 > w68 ? w827 : w68);
@@ -1641,8 +1637,6 @@ static int hpa_adb_sim_plant_step_substep(const double *in, double *out)
   w1410 = w50 - w1409;
   w1411 = w1402 + w1410;
   w1412 = w64 * w823;
-  w1413 = w823 / w69;
-  w1414 = tanh(w1413);
   w1415 = w66 * w1414;
   w1416 = w1412 + w1415;
   w1417 = w1411 - w1416;
@@ -1664,6 +1658,14 @@ static int hpa_adb_sim_plant_step_substep(const double *in, double *out)
   w1433 = w1432 / w95;
   w1434 = w3 * w1433;
   w1435 = w6 + w1434;
+  w2029 = w1435 / w69;
+  w2030 = tanh(w2029);
+  w4 = 6.0;
+  w5 = w3 / w4;
+  w99 = w98 + w98;
+  w100 = w6 + w99;
+  w824 = w823 + w823;
+  w825 = w100 + w824;
   w1436 = w825 + w1435;
   w1437 = w5 * w1436;
   w1438 = w0 + w1437;
@@ -2261,8 +2263,6 @@ static int hpa_adb_sim_plant_step_substep(const double *in, double *out)
   w2026 = w50 - w2025;
   w2027 = w2018 + w2026;
   w2028 = w64 * w1435;
-  w2029 = w1435 / w69;
-  w2030 = tanh(w2029);
   w2031 = w66 * w2030;
   w2032 = w2028 + w2031;
   w2033 = w2027 - w2032;
@@ -3049,9 +3049,9 @@ static int hpa_adb_sim_plant_step_finish(const double *in, double *out)
   out[0] = w0;
   w2 = in[1];
   out[1] = w2;
+  w6 = 0.0;
   w4 = 6.283185307179586;
   w5 = in[44];
-  w6 = 0.0;
   w7 = (w5 > w6 ? w5 : w6);
   w8 = w4 * w7;
   w9 = (w8 <= w6);
@@ -3180,26 +3180,31 @@ int hpa_adb_sim_plant_init(const double *in, double *out)
   double w112, w113, w114, w118;
   int w52, w75, w85;
   (void)in;
+  w2 = in[1];
+  w67 = in[9];
+  w68 = 1e-09;
+  w69 = (w67 > w68 ? w67 : w68);
+  w70 = w2 / w69;
+  w71 = tanh(w70);
   w0 = in[0];
   out[0] = w0;
-  w2 = in[1];
   out[1] = w2;
-  w4 = 0.0006911503837897545;
-  w5 = in[2];
-  w6 = w4 * w5;
-  w7 = 0.0008042477193189871;
   w8 = 287.05;
-  w9 = 11.459587522499492;
-  w10 = w6 + w9;
-  w11 = w10 / w7;
+  w18 = in[3];
+  w19 = w8 * w18;
+  w7 = 0.0008042477193189871;
   w12 = 0.008;
   w13 = w12 + w0;
   w14 = 1e-06;
   w15 = (w13 > w14 ? w13 : w14);
   w16 = w7 * w15;
+  w9 = 11.459587522499492;
+  w4 = 0.0006911503837897545;
+  w5 = in[2];
+  w6 = w4 * w5;
+  w10 = w6 + w9;
+  w11 = w10 / w7;
   w17 = w11 * w16;
-  w18 = in[3];
-  w19 = w8 * w18;
   w20 = w17 / w19;
   w21 = 1e-12;
   w22 = (w20 > w21 ? w20 : w21);
@@ -3247,11 +3252,6 @@ int hpa_adb_sim_plant_init(const double *in, double *out)
   w64 = in[7];
   w65 = w64 * w2;
   w66 = in[8];
-  w67 = in[9];
-  w68 = 1e-09;
-  w69 = (w67 > w68 ? w67 : w68);
-  w70 = w2 / w69;
-  w71 = tanh(w70);
   w72 = w66 * w71;
   w73 = w65 + w72;
   w74 = w63 - w73;

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     4fc43b991c9f86a269da7292f90abe5ea5f61129127654cf7b69a50a96780c25
- * generator hash: 345d47a1ce32d6540cffa442c9f521589c5098890954791ad9682f8654a27f38
+ * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                 418
- *   controller_step                2243
+ *   controller_step                2213
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ADB_H
@@ -292,10 +292,10 @@ int hpa_rs_adb_controller_init(const double *in, double *out);
 /* hpa_rs_adb_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2243 (add 602, mul 574, div 120, sqrt 10, transcendental 45, compare 526, select 366) */
+ *   operations: 2213 (add 633, mul 574, div 120, sqrt 10, transcendental 45, compare 465, select 366) */
 #define HPA_RS_ADB_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ADB_CONTROLLER_STEP_N_OUT 35
-#define HPA_RS_ADB_CONTROLLER_STEP_N_WORK 152  /* scalar temporaries on the stack */
+#define HPA_RS_ADB_CONTROLLER_STEP_N_WORK 154  /* scalar temporaries on the stack */
 #define HPA_RS_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_RS_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_RS_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1

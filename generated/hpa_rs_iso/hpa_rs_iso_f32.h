@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     f39c803f5c744aba5b71210aa9989a039ca4678bd999a70d938733a215b8a5b9
- * generator hash: 345d47a1ce32d6540cffa442c9f521589c5098890954791ad9682f8654a27f38
+ * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 141
- *   controller_step                1624
+ *   controller_step                1594
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ISO_F32_H
@@ -292,10 +292,10 @@ int hpa_rs_iso_f32_controller_init(const float *in, float *out);
 /* hpa_rs_iso_f32_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1624 (add 455, mul 346, div 70, sqrt 6, transcendental 7, compare 430, select 310) */
+ *   operations: 1594 (add 486, mul 346, div 70, sqrt 6, transcendental 7, compare 369, select 310) */
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_RS_ISO_F32_CONTROLLER_STEP_N_WORK 130  /* scalar temporaries on the stack */
+#define HPA_RS_ISO_F32_CONTROLLER_STEP_N_WORK 133  /* scalar temporaries on the stack */
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: 345d47a1ce32d6540cffa442c9f521589c5098890954791ad9682f8654a27f38
+ * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      238
  *   energy_rates                    114
  *   controller_init                 141
- *   controller_step                1599
+ *   controller_step                1615
  *   design_flows                    275
  */
 /* ========================================================================================== */
@@ -292,7 +292,7 @@ int hpa_vertical_f32_controller_init(const float *in, float *out);
 /* hpa_vertical_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (V)
- *   operations: 1599 (add 463, mul 349, div 70, sqrt 6, transcendental 7, compare 390, select 314) */
+ *   operations: 1615 (add 494, mul 349, div 70, sqrt 6, transcendental 7, compare 375, select 314) */
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_N_IN 32
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_N_OUT 35
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_N_WORK 133  /* scalar temporaries on the stack */

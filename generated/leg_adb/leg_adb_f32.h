@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     502c037c663d9507f6a314d638968e011919fe2733a5cc57e0ea0dbce81cf180
- * generator hash: 345d47a1ce32d6540cffa442c9f521589c5098890954791ad9682f8654a27f38
+ * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
  * Arithmetic operations per function:
  *   valve_flow_hip                   40
  *   valve_flows_hip                 134
@@ -36,7 +36,7 @@
  *   port_gains_thigh                934
  *   energy_rates_thigh              818
  *   controller_init                1354
- *   controller_step                7844
+ *   controller_step                7764
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_LEG_ADB_F32_H
@@ -591,10 +591,10 @@ int leg_adb_f32_controller_init(const float *in, float *out);
 /* leg_adb_f32_controller_step: one fixed-step update of the passive crawler-leg controller. [R] THEORY §8, §6.2-6.3, §7; tests/test_leg.py
  *   in:  state[45] (mixed), meas[21] (mixed), params[40] (mixed)
  *   out: u[6] (mixed), next_state[45] (mixed), diag[55] (mixed), command[6] (mixed)
- *   operations: 7844 (add 2212, mul 2005, div 423, sqrt 46, transcendental 201, compare 1800, select 1157) */
+ *   operations: 7764 (add 2291, mul 2005, div 423, sqrt 46, transcendental 201, compare 1641, select 1157) */
 #define LEG_ADB_F32_CONTROLLER_STEP_N_IN 106
 #define LEG_ADB_F32_CONTROLLER_STEP_N_OUT 112
-#define LEG_ADB_F32_CONTROLLER_STEP_N_WORK 346  /* scalar temporaries on the stack */
+#define LEG_ADB_F32_CONTROLLER_STEP_N_WORK 352  /* scalar temporaries on the stack */
 #define LEG_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define LEG_ADB_F32_CONTROLLER_STEP_IN_STATE_QV1 0
 #define LEG_ADB_F32_CONTROLLER_STEP_IN_STATE_QV2 1

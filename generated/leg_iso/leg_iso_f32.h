@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     832ea9e0c3e15815f8a35eafbc6c66db7c3766d3d448e380157301f57191754d
- * generator hash: 345d47a1ce32d6540cffa442c9f521589c5098890954791ad9682f8654a27f38
+ * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
  * Arithmetic operations per function:
  *   valve_flow_hip                   40
  *   valve_flows_hip                 134
@@ -36,7 +36,7 @@
  *   port_gains_thigh                238
  *   energy_rates_thigh              114
  *   controller_init                 523
- *   controller_step                5875
+ *   controller_step                5795
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_LEG_ISO_F32_H
@@ -591,10 +591,10 @@ int leg_iso_f32_controller_init(const float *in, float *out);
 /* leg_iso_f32_controller_step: one fixed-step update of the passive crawler-leg controller. [R] THEORY §8, §6.2-6.3, §7; tests/test_leg.py
  *   in:  state[45] (mixed), meas[21] (mixed), params[40] (mixed)
  *   out: u[6] (mixed), next_state[45] (mixed), diag[55] (mixed), command[6] (mixed)
- *   operations: 5875 (add 1745, mul 1299, div 269, sqrt 34, transcendental 67, compare 1488, select 973) */
+ *   operations: 5795 (add 1824, mul 1299, div 269, sqrt 34, transcendental 67, compare 1329, select 973) */
 #define LEG_ISO_F32_CONTROLLER_STEP_N_IN 106
 #define LEG_ISO_F32_CONTROLLER_STEP_N_OUT 112
-#define LEG_ISO_F32_CONTROLLER_STEP_N_WORK 321  /* scalar temporaries on the stack */
+#define LEG_ISO_F32_CONTROLLER_STEP_N_WORK 328  /* scalar temporaries on the stack */
 #define LEG_ISO_F32_CONTROLLER_STEP_IN_STATE 0
 #define LEG_ISO_F32_CONTROLLER_STEP_IN_STATE_QV1 0
 #define LEG_ISO_F32_CONTROLLER_STEP_IN_STATE_QV2 1

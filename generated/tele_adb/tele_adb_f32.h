@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: 345d47a1ce32d6540cffa442c9f521589c5098890954791ad9682f8654a27f38
+ * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      934
  *   energy_rates                    817
  *   controller_init                1045
- *   controller_step                4532
+ *   controller_step                4494
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ADB_F32_H
@@ -307,10 +307,10 @@ int tele_adb_f32_controller_init(const float *in, float *out);
 /* tele_adb_f32_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 4532 (add 1225, mul 1120, div 237, sqrt 20, transcendental 115, compare 1112, select 703) */
+ *   operations: 4494 (add 1266, mul 1120, div 237, sqrt 20, transcendental 115, compare 1033, select 703) */
 #define TELE_ADB_F32_CONTROLLER_STEP_N_IN 48
 #define TELE_ADB_F32_CONTROLLER_STEP_N_OUT 53
-#define TELE_ADB_F32_CONTROLLER_STEP_N_WORK 128  /* scalar temporaries on the stack */
+#define TELE_ADB_F32_CONTROLLER_STEP_N_WORK 135  /* scalar temporaries on the stack */
 #define TELE_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define TELE_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define TELE_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_electric.toml; edit that file or derive/ and run `make generate`.
  * model hash:     b7a6ba64b9b149198ade6b8ef25a6d9e6e93866b3e0d457a4c0d49a2e7f79b9a
- * generator hash: 345d47a1ce32d6540cffa442c9f521589c5098890954791ad9682f8654a27f38
+ * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 241
- *   controller_step                1925
+ *   controller_step                1887
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ELECTRIC_F32_H
@@ -303,10 +303,10 @@ int tele_electric_f32_controller_init(const float *in, float *out);
 /* tele_electric_f32_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[16] (mixed), meas[7] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[16] (mixed), diag[27] (mixed), command[2] (mixed)
- *   operations: 1925 (add 523, mul 352, div 76, sqrt 6, transcendental 11, compare 599, select 358) */
+ *   operations: 1887 (add 564, mul 352, div 76, sqrt 6, transcendental 11, compare 520, select 358) */
 #define TELE_ELECTRIC_F32_CONTROLLER_STEP_N_IN 44
 #define TELE_ELECTRIC_F32_CONTROLLER_STEP_N_OUT 47
-#define TELE_ELECTRIC_F32_CONTROLLER_STEP_N_WORK 121  /* scalar temporaries on the stack */
+#define TELE_ELECTRIC_F32_CONTROLLER_STEP_N_WORK 126  /* scalar temporaries on the stack */
 #define TELE_ELECTRIC_F32_CONTROLLER_STEP_IN_STATE 0
 #define TELE_ELECTRIC_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define TELE_ELECTRIC_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

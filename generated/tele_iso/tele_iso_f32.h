@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     a3dd1251d02f9c3ae24678313ac5728bdcfc0f6ada16fc8aef965e4fa5022515
- * generator hash: 345d47a1ce32d6540cffa442c9f521589c5098890954791ad9682f8654a27f38
+ * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                 455
- *   controller_step                3178
+ *   controller_step                3140
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ISO_F32_H
@@ -307,10 +307,10 @@ int tele_iso_f32_controller_init(const float *in, float *out);
 /* tele_iso_f32_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 3178 (add 905, mul 638, div 133, sqrt 12, transcendental 19, compare 896, select 575) */
+ *   operations: 3140 (add 946, mul 638, div 133, sqrt 12, transcendental 19, compare 817, select 575) */
 #define TELE_ISO_F32_CONTROLLER_STEP_N_IN 48
 #define TELE_ISO_F32_CONTROLLER_STEP_N_OUT 53
-#define TELE_ISO_F32_CONTROLLER_STEP_N_WORK 128  /* scalar temporaries on the stack */
+#define TELE_ISO_F32_CONTROLLER_STEP_N_WORK 135  /* scalar temporaries on the stack */
 #define TELE_ISO_F32_CONTROLLER_STEP_IN_STATE 0
 #define TELE_ISO_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define TELE_ISO_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_plate4.toml; edit that file or derive/ and run `make generate`.
  * model hash:     aa955e07a77d18fd0b19dcb4f8cd9b7af95e59e3c255f3590e88443d3f8b4dd0
- * generator hash: 345d47a1ce32d6540cffa442c9f521589c5098890954791ad9682f8654a27f38
+ * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -21,7 +21,7 @@
  *   port_gains                      235
  *   energy_rates                    111
  *   controller_init                1130
- *   controller_step                7603
+ *   controller_step                7541
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_PLATE4_F32_H
@@ -355,10 +355,10 @@ int tele_plate4_f32_controller_init(const float *in, float *out);
 /* tele_plate4_f32_controller_step: one fixed-step update of the passive teleoperator, 4 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[39] (mixed), meas[21] (mixed), params[36] (mixed)
  *   out: u[5] (mixed), next_state[39] (mixed), diag[64] (mixed), command[5] (mixed)
- *   operations: 7603 (add 2192, mul 1550, div 316, sqrt 30, transcendental 43, compare 2096, select 1376) */
+ *   operations: 7541 (add 2263, mul 1550, div 316, sqrt 30, transcendental 43, compare 1963, select 1376) */
 #define TELE_PLATE4_F32_CONTROLLER_STEP_N_IN 96
 #define TELE_PLATE4_F32_CONTROLLER_STEP_N_OUT 113
-#define TELE_PLATE4_F32_CONTROLLER_STEP_N_WORK 242  /* scalar temporaries on the stack */
+#define TELE_PLATE4_F32_CONTROLLER_STEP_N_WORK 258  /* scalar temporaries on the stack */
 #define TELE_PLATE4_F32_CONTROLLER_STEP_IN_STATE 0
 #define TELE_PLATE4_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define TELE_PLATE4_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1
