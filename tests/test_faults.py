@@ -97,6 +97,24 @@ def test_a_parameter_out_of_range_is_clamped_and_reported(model_name):
         assert np.isfinite(u) and np.all(np.isfinite(nxt))
 
 
+def test_every_parameter_one_ulp_outside_its_range_is_reported_and_its_ends_are_not(model_name):
+    """derive/hpa.py ``clamped_parameters``: the status test ``sum |clamped - raw| != 0`` sees a move
+    of one ulp at either end of every parameter's range (below zero, the smallest subnormal), and
+    a parameter exactly at an end is not reported."""
+    from runtime import load
+
+    c = load(model_name)
+    state, meas = _valid_point(c)
+    for k, name in enumerate(DEFAULT_GAINS):
+        lo, hi = hpa.PARAM_RANGES[name]
+        for value, reported in ((lo, False), (hi, False), (np.nextafter(lo, -np.inf), True),
+                                (np.nextafter(hi, np.inf), True)):
+            p = PARAMS.copy()
+            p[k] = value
+            status = int(_step(c, state, meas, p)[2]["status"])
+            assert bool(status & hpa.PARAMETER_CLAMPED) == reported, (name, value)
+
+
 def test_a_corrupted_state_in_the_loop_does_not_latch_and_stays_passive(model_name):
     """One NaN written into each state element in turn, 200 steps apart, in a closed loop on the
     truth plant: the valve closes on those steps only, the run has no NaN and g >= 0."""
