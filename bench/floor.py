@@ -54,9 +54,12 @@ the static operation counts:
    callgrind) are reported with the instructions it needs around them (moves, loads, stores).
 5. **Time** (:func:`libm_floor`): the generated function on those points and both replays on
    their arguments, back to back in each round in the bench's own C loop (``bench/harness.c``,
-   called through a function pointer like every C figure), the least over rounds of each.
-   ``floor_ns`` is the libm replay's time per call and ``ratio`` the function's time over it;
-   ``throughput_floor_ns`` is the kernel's and ``throughput_ratio`` the function's time over it.
+   called through a function pointer like every C figure), the least over rounds of each. The
+   rounds run in :data:`BATCHES` batches; the figures are the least over all of them, and
+   ``disturbed`` is true unless at least two batches' own ratios (``throughput_batches``) are within
+   :data:`DISTURBED_SPREAD` of that ratio (a load that comes and goes moves the function and the
+   kernel differently; a load over one batch alone leaves the least times to the others). ``floor_ns`` is the libm replay's time per call and ``ratio`` the function's time
+   over it; ``throughput_floor_ns`` is the kernel's and ``throughput_ratio`` the function's time over it.
 """
 from __future__ import annotations
 
@@ -138,6 +141,12 @@ def replay_source(sequence: tuple[int, ...]) -> tuple[str, int]:
 # the executed arithmetic: callgrind per instruction, objdump per mnemonic
 # ----------------------------------------------------------------------------------------------
 CHAINS = 8  # independent chains per class and gap in the throughput kernel
+# The floor's timing rounds run in BATCHES batches (each of the bench's ``rounds``, about 0.5 s with the
+# full settings); the figures are the least over all rounds, and unless two batches' own C / throughput
+# floor ratios are within DISTURBED_SPREAD of that ratio the machine disturbed the measurement: `make
+# bench` then reports the target as disturbed, not met or missed.
+BATCHES = 3
+DISTURBED_SPREAD = 1.05
 # the floating-point classes counted and replayed (``blend`` is counted; baseline x86-64 has none)
 CLASSES = ("add", "mul", "div", "sqrt", "minmax", "compare", "logic", "blend", "convert")
 REST = ("move", "load", "store", "branch", "integer")  # the rest, by kind (reported, not replayed)
@@ -613,13 +622,25 @@ def libm_floor(compiled_model, symbol: str, points: np.ndarray, n_in: int, n_out
                                            len(rows), reps) / reps
 
     reps = max(1, int(block_s * 1e9 / max(timed(step, step_in, n_in, out_step, n_out, 200), 1.0)))
-    best = {"step": float("inf"), "floor": float("inf"), "throughput": float("inf")}
-    for _ in range(rounds):
-        best["step"] = min(best["step"], timed(step, step_in, n_in, out_step, n_out, reps))
-        best["floor"] = min(best["floor"], timed(replay, args, n_calls_seq, out_replay, width, reps))
-        if kernel is not None:
-            best["throughput"] = min(best["throughput"], timed(kernel_fn, kernel_in, kernel["n_in"], out_kernel,
-                                                               kernel["n_out"], reps))
+    batches = []
+    for _ in range(BATCHES):
+        batch = {"step": float("inf"), "floor": float("inf"), "throughput": float("inf")}
+        for _ in range(rounds):
+            batch["step"] = min(batch["step"], timed(step, step_in, n_in, out_step, n_out, reps))
+            batch["floor"] = min(batch["floor"], timed(replay, args, n_calls_seq, out_replay, width, reps))
+            if kernel is not None:
+                batch["throughput"] = min(batch["throughput"], timed(kernel_fn, kernel_in, kernel["n_in"],
+                                                                     out_kernel, kernel["n_out"], reps))
+        batches.append(batch)
+    best = {k: min(b[k] for b in batches) for k in batches[0]}  # the least over every round
+    if kernel is not None:
+        ratios = [b["step"] / b["throughput"] for b in batches]
+        combined = best["step"] / best["throughput"]
+        agreeing = sum(max(r, combined) / min(r, combined) <= DISTURBED_SPREAD for r in ratios)
+        result["throughput_batches"] = [dict(b) for b in batches]
+        result["throughput_ratio_spread"] = max(ratios) / min(ratios)
+        result["throughput_batches_agreeing"] = agreeing
+        result["disturbed"] = agreeing < 2
     throughput = best["throughput"] if kernel is not None else None
     if kernel is not None:
         values = out_kernel[:, :-1]  # the last slot holds the compares' integer

@@ -47,6 +47,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .floor import DISTURBED_SPREAD
+
 BENCH_DIR = Path(__file__).resolve().parent
 PROJECT_ROOT = BENCH_DIR.parent
 RESULTS_PATH = BENCH_DIR / "results.json"
@@ -823,10 +825,11 @@ def check_targets(results: dict) -> list[dict]:
     """Each target of the issue with the measured figure; ``met`` is None when not measurable."""
     rows = []
 
-    def add(what, measured, limit, at_least, tool):
-        met = None if measured is None else (measured >= limit if at_least else measured <= limit)
+    def add(what, measured, limit, at_least, tool, disturbed=False):
+        met = None if measured is None or disturbed else (measured >= limit if at_least else measured <= limit)
         rows.append({"target": what, "measured": measured, "limit": limit,
-                     "at_least" if at_least else "at_most": limit, "met": met, "tool": tool})
+                     "at_least" if at_least else "at_most": limit, "met": met, "tool": tool,
+                     **({"disturbed": True} if disturbed else {})})
 
     models = sorted({k.split("/")[0] for k in results["functions"]})
     for m in models:
@@ -847,7 +850,7 @@ def check_targets(results: dict) -> list[dict]:
         add(f"{m}/controller_step: C over its throughput floor (libm calls and executed arithmetic, no dependencies)",
             floor.get("throughput_ratio") if floor else None, 1.5, False,
             "bench/floor.py: callgrind + objdump census of the executed arithmetic, replayed with the libm calls; "
-            "least times over the same rounds")
+            "least times over the same rounds", disturbed=bool(floor and floor.get("disturbed")))
     loop = results.get("loop", {})
     add("runtime overhead per control step, us", loop.get("overhead_us_per_step"), 5.0, False, "perf_counter")
     add("closed-loop simulation, x real time", loop.get("realtime_factor"), 100.0, True, "perf_counter")
@@ -899,7 +902,12 @@ def format_table(results: dict) -> str:
                          f"{_fmt(f['floor_ns'])} ns ({f['libm_calls']} calls), C / libm floor {_fmt(f['ratio'])} "
                          f"(reported); throughput floor {_fmt(f.get('throughput_floor_ns'))} ns, "
                          f"C / throughput floor {_fmt(f.get('throughput_ratio'))} (target <= 1.5)"
-                         + (f" ({f['throughput_status']})" if f.get("throughput_status") else ""))
+                         + (f" ({f['throughput_status']})" if f.get("throughput_status") else "")
+                         + (f"; its {len(f['throughput_batches'])} batches' ratios spread "
+                            f"{f['throughput_ratio_spread']:.2f}x, {f['throughput_batches_agreeing']} of them "
+                            f"within {round((DISTURBED_SPREAD - 1) * 100)} % of the ratio"
+                            + (": DISTURBED" if f.get("disturbed") else "")
+                            if f.get("throughput_batches") else ""))
             if f.get("latency_floor_ns") is not None:
                 lines.append(f"    latency floor (bench/latency.py, critical path) {_fmt(f['latency_floor_ns'])} ns, "
                              f"C / latency floor {_fmt(f['latency_ratio'])}; C / the larger floor "
@@ -930,7 +938,8 @@ def format_table(results: dict) -> str:
         lines += [format_controllers(results), ""]
     lines.append("targets:")
     for t in results.get("targets", []):
-        mark = {True: "met", False: "MISSED", None: "not measurable yet"}[t["met"]]
+        mark = ("disturbed: the floor's batches disagree, run again on an idle machine" if t.get("disturbed")
+                else {True: "met", False: "MISSED", None: "not measurable yet"}[t["met"]])
         rel = ">=" if "at_least" in t else "<="
         lines.append(f"  {t['target']:<62} {_fmt(t['measured']):>9} {rel} {_fmt(t['limit']):<6} {mark}")
     if any(t["met"] is False for t in results.get("targets", [])):

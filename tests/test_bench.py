@@ -327,6 +327,18 @@ def test_throughput_floor_is_above_the_libm_floor(adiabatic_step):
     assert r["kernel_executed_classes_per_call"] == {c: float(v) for c, v in r["kernel_classes"].items()}
     # the same libm calls on the same arguments: the same libm instructions
     assert r["kernel_libm_instructions_per_call"] == pytest.approx(r["libm_instructions_per_call"], rel=1e-12)
+    # the figures are the least over every batch's rounds; the spread is over the batches' own ratios
+    from bench.floor import BATCHES, DISTURBED_SPREAD
+
+    batches = r["throughput_batches"]
+    assert len(batches) == BATCHES and r["c_ns"] == min(b["step"] for b in batches)
+    assert r["throughput_floor_ns"] == min(b["throughput"] for b in batches)
+    assert r["floor_ns"] == min(b["floor"] for b in batches)
+    ratios = [b["step"] / b["throughput"] for b in batches]
+    assert r["throughput_ratio_spread"] == pytest.approx(max(ratios) / min(ratios))
+    combined = r["throughput_ratio"]
+    agreeing = sum(max(q, combined) / min(q, combined) <= DISTURBED_SPREAD for q in ratios)
+    assert r["throughput_batches_agreeing"] == agreeing and r["disturbed"] == (agreeing < 2)
 
 
 def test_floor_target_uses_the_throughput_ratio():
@@ -359,6 +371,35 @@ def test_floor_target_uses_the_throughput_ratio():
     assert "latency floor (bench/latency.py, critical path) 240 ns, C / latency floor 2.19; C / the larger floor " \
         "2.1 (reported)" in table
     assert "| 250 | 2.1 | 240 | 2.1 | 210 | 306 |" in bench_run.format_markdown({**results, "targets": list(rows.values())})
+
+
+def test_a_disturbed_floor_is_neither_met_nor_missed():
+    """A floor whose batches disagree (bench/floor.py ``disturbed``) is reported as disturbed: a ratio
+    that a passing load pushed under 1.5 must not read as met."""
+    batches = [{"step": 136.0, "floor": 14.0, "throughput": 89.5}, {"step": 228.0, "floor": 16.0, "throughput": 175.0},
+               {"step": 140.0, "floor": 14.1, "throughput": 91.0}]
+    floor = {"floor_ns": 14.0, "c_ns": 136.0, "ratio": 9.7, "libm_calls": 3, "points": 225, "points_total": 256,
+             "throughput_floor_ns": 89.5, "throughput_ratio": 1.45, "throughput_batches": batches,
+             "throughput_ratio_spread": 1.52 / 1.30, "throughput_batches_agreeing": 1, "disturbed": True}
+    ratios = {"casadi_c_over_c": 3.9, "casadi_vm_map_over_c": 36.0, "lambdify_over_c": 3000.0}
+    row = {"status": "ok", "ratios": ratios, "libm_floor": floor, "c_instructions": 1483.0,
+           **{f"{m}_ns": 136.0 for m in bench_run.METHODS}}
+    results = {"functions": {"hpa_iso/controller_step": row},
+               "machine": {"family": {"hpa_iso": "amplifier"}, "design_process": {"hpa_iso": "isothermal"},
+                           "cpu": "x", "cores": 2, "load_average_start": [0.5], "load_average_end": [0.5],
+                           "compiler": "gcc", "c_flags": "-O2", "python": "3", "numpy": "2", "sympy": "1",
+                           "casadi": "3", "bench_wall_s": 1.0, "quick": True}}
+    rows = {t["target"]: t for t in bench_run.check_targets(results)}
+    target = rows["hpa_iso/controller_step: C over its throughput floor (libm calls and executed arithmetic, "
+                  "no dependencies)"]
+    assert target["met"] is None and target["disturbed"] and target["measured"] == 1.45
+    assert rows["hpa_iso/controller_step: x86 instructions per call"]["met"] is True  # the others stand
+    table = bench_run.format_table({**results, "targets": list(rows.values())})
+    assert "its 3 batches' ratios spread 1.17x, 1 of them within 5 % of the ratio: DISTURBED" in table
+    assert "disturbed: the floor's batches disagree, run again on an idle machine" in table
+    floor["disturbed"] = False
+    rows = {t["target"]: t for t in bench_run.check_targets(results)}
+    assert rows[target["target"]]["met"] is True and "disturbed" not in rows[target["target"]]
 
 
 def test_latency_walk_follows_the_taken_side_and_adds_each_latency():
