@@ -341,19 +341,24 @@ def test_throughput_floor_is_above_the_libm_floor(adiabatic_step):
     assert r["throughput_batches_agreeing"] == agreeing and r["disturbed"] == (agreeing < 2)
 
 
+def _controller_results(model, process, floor, instructions, ns, ratios):
+    """A bench results dict with one amplifier's ``controller_step`` row (for the target checks)."""
+    row = {"status": "ok", "ratios": ratios, "libm_floor": floor, "c_instructions": instructions,
+           **{f"{m}_ns": ns for m in bench_run.METHODS}}
+    return {"functions": {f"{model}/controller_step": row},
+            "machine": {"family": {model: "amplifier"}, "design_process": {model: process},
+                        "cpu": "x", "cores": 2, "load_average_start": [0.5], "load_average_end": [0.5],
+                        "compiler": "gcc", "c_flags": "-O2", "python": "3", "numpy": "2", "sympy": "1",
+                        "casadi": "3", "bench_wall_s": 1.0, "quick": True}}
+
+
 def test_floor_target_uses_the_throughput_ratio():
     """The issue-17 floor target is C over the throughput floor; the libm-only ratio is shown beside it."""
     floor = {"floor_ns": 150.0, "c_ns": 525.0, "ratio": 3.5, "libm_calls": 39, "points": 8, "points_total": 32,
              "throughput_floor_ns": 250.0, "throughput_ratio": 2.1, "classes_per_call": {"add": 210.0, "mul": 306.0},
              "rest_per_call": {"move": 380.0, "load": 540.0, "store": 318.0, "branch": 213.0, "integer": 174.0}}
-    ratios = {"casadi_c_over_c": 2.5, "casadi_vm_map_over_c": 15.0, "lambdify_over_c": 3000.0}
-    row = {"status": "ok", "ratios": ratios, "libm_floor": floor, "c_instructions": 4600.0,
-           **{f"{m}_ns": 500.0 for m in bench_run.METHODS}}
-    results = {"functions": {"hpa_adb/controller_step": row},
-               "machine": {"family": {"hpa_adb": "amplifier"}, "design_process": {"hpa_adb": "adiabatic"},
-                           "cpu": "x", "cores": 2, "load_average_start": [0.5], "load_average_end": [0.5],
-                           "compiler": "gcc", "c_flags": "-O2", "python": "3", "numpy": "2", "sympy": "1",
-                           "casadi": "3", "bench_wall_s": 1.0, "quick": True}}
+    results = _controller_results("hpa_adb", "adiabatic", floor, 4600.0, 500.0,
+                                  {"casadi_c_over_c": 2.5, "casadi_vm_map_over_c": 15.0, "lambdify_over_c": 3000.0})
     rows = {t["target"]: t for t in bench_run.check_targets(results)}
     row = rows["hpa_adb/controller_step: C over its throughput floor (libm calls and executed arithmetic, "
                "no dependencies)"]
@@ -381,14 +386,8 @@ def test_a_disturbed_floor_is_neither_met_nor_missed():
     floor = {"floor_ns": 14.0, "c_ns": 136.0, "ratio": 9.7, "libm_calls": 3, "points": 225, "points_total": 256,
              "throughput_floor_ns": 89.5, "throughput_ratio": 1.45, "throughput_batches": batches,
              "throughput_ratio_spread": 1.52 / 1.30, "throughput_batches_agreeing": 1, "disturbed": True}
-    ratios = {"casadi_c_over_c": 3.9, "casadi_vm_map_over_c": 36.0, "lambdify_over_c": 3000.0}
-    row = {"status": "ok", "ratios": ratios, "libm_floor": floor, "c_instructions": 1483.0,
-           **{f"{m}_ns": 136.0 for m in bench_run.METHODS}}
-    results = {"functions": {"hpa_iso/controller_step": row},
-               "machine": {"family": {"hpa_iso": "amplifier"}, "design_process": {"hpa_iso": "isothermal"},
-                           "cpu": "x", "cores": 2, "load_average_start": [0.5], "load_average_end": [0.5],
-                           "compiler": "gcc", "c_flags": "-O2", "python": "3", "numpy": "2", "sympy": "1",
-                           "casadi": "3", "bench_wall_s": 1.0, "quick": True}}
+    results = _controller_results("hpa_iso", "isothermal", floor, 1483.0, 136.0,
+                                  {"casadi_c_over_c": 3.9, "casadi_vm_map_over_c": 36.0, "lambdify_over_c": 3000.0})
     rows = {t["target"]: t for t in bench_run.check_targets(results)}
     target = rows["hpa_iso/controller_step: C over its throughput floor (libm calls and executed arithmetic, "
                   "no dependencies)"]
