@@ -58,8 +58,9 @@ the static operation counts:
    rounds run in :data:`BATCHES` batches; the figures are the least over all of them, and
    ``disturbed`` is true unless at least two batches' own ratios (``throughput_batches``) are within
    :data:`DISTURBED_SPREAD` of that ratio (a load that comes and goes moves the function and the
-   kernel differently; a load over one batch alone leaves the least times to the others). ``floor_ns`` is the libm replay's time per call and ``ratio`` the function's time
-   over it; ``throughput_floor_ns`` is the kernel's and ``throughput_ratio`` the function's time over it.
+   kernel differently; a load over one batch alone leaves the least times to the others).
+   ``floor_ns`` is the libm replay's time per call and ``ratio`` the function's time over it;
+   ``throughput_floor_ns`` is the kernel's and ``throughput_ratio`` the function's time over it.
 """
 from __future__ import annotations
 

@@ -822,7 +822,8 @@ def _jsonable(value):
 # targets and the table
 # ----------------------------------------------------------------------------------------------
 def check_targets(results: dict) -> list[dict]:
-    """Each target of the issue with the measured figure; ``met`` is None when not measurable."""
+    """Each target of the issue with the measured figure; ``met`` is None when not measurable or when
+    the measurement was disturbed (``disturbed``: the floor's batches disagree, bench/floor.py)."""
     rows = []
 
     def add(what, measured, limit, at_least, tool, disturbed=False):
@@ -1049,7 +1050,8 @@ def format_markdown(results: dict) -> str:
         rows += ["", format_controllers(results, markdown=True)]
     rows += ["", "| target | measured | limit | |", "|---|---:|---:|---|"]
     for t in results.get("targets", []):
-        mark = {True: "met", False: "**missed**", None: "not measurable"}[t["met"]]
+        mark = ("disturbed" if t.get("disturbed")
+                else {True: "met", False: "**missed**", None: "not measurable"}[t["met"]])
         rel = ">=" if "at_least" in t else "<="
         rows.append(f"| {t['target']} | {_fmt(t['measured'])} | {rel} {_fmt(t['limit'])} | {mark} |")
     return "\n".join(rows)

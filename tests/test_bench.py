@@ -396,6 +396,8 @@ def test_a_disturbed_floor_is_neither_met_nor_missed():
     table = bench_run.format_table({**results, "targets": list(rows.values())})
     assert "its 3 batches' ratios spread 1.17x, 1 of them within 5 % of the ratio: DISTURBED" in table
     assert "disturbed: the floor's batches disagree, run again on an idle machine" in table
+    markdown = bench_run.format_markdown({**results, "targets": list(rows.values())})
+    assert "| 1.45 | <= 1.5 | disturbed |" in markdown
     floor["disturbed"] = False
     rows = {t["target"]: t for t in bench_run.check_targets(results)}
     assert rows[target["target"]]["met"] is True and "disturbed" not in rows[target["target"]]
