@@ -13,7 +13,8 @@ along the process curves) gives the desired force, and ``z1 = delta/y1``, ``z2 =
 
 Each is evaluated through ``log1p``/``expm1`` (no cancellation in ``1 - (1+z)^-n``; the
 isothermal ``K_iso(z) = 1/(1+z)`` cancels nowhere and is evaluated as that) and, for
-``|z| < Z_SERIES``, through its Taylor polynomial derived here by sympy to ``SERIES_ORDER`` terms,
+``|z| < Z_SERIES``, through its Taylor polynomial derived here by sympy to ``SERIES_ORDER`` terms
+(evaluated in Estrin's order, derive/polynomial.py),
 so there is no 0/0 anywhere and the float32 build keeps its accuracy near ``Fa = Fad``
 (``g`` still cancels like ``eps/|z|`` outside the series range). Proven in tests/test_divided.py:
 the closed forms equal the definitions, the series match the functions at the switch point,
@@ -23,6 +24,8 @@ from __future__ import annotations
 
 import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
+
+from .polynomial import estrin
 
 Z_SERIES = sp.Rational(1, 100)  # |z| below this: Taylor polynomial
 SERIES_ORDER = 10  # terms z^0 .. z^9: relative truncation ~ |z|^9 = 1e-18 at the switch
@@ -70,9 +73,11 @@ def definitions(n):
 
 
 def series_polynomial(expr, order: int = SERIES_ORDER) -> sp.Expr:
-    """Taylor polynomial of ``expr(z)`` at 0 with ``order`` terms, in Horner form."""
+    """Taylor polynomial of ``expr(z)`` at 0 with ``order`` terms, in Estrin's order
+    (derive/polynomial.py: ``ceil(log2 order)`` levels where Horner's rule is one chain of
+    ``order - 1`` multiply-adds)."""
     poly = sp.series(expr, z, 0, order).removeO()
-    return sp.horner(sp.expand(poly), z)
+    return estrin(sp.Poly(poly, z).all_coeffs()[::-1], z)
 
 
 def _piecewise(exact, zz, n, name):

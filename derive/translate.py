@@ -5,7 +5,7 @@ naming the node, so a new construct cannot slip through as something approximate
 
 - numbers (Integer, Rational, Float, pi, E, exact radicals) -> double constants;
 - ``Add``, ``Mul`` (negative powers become one division), ``Pow``: integer exponents become
-  multiplications (binary powering, no ``pow`` call), ``1/2`` and ``-1/2`` become ``sqrt``,
+  multiplications (``z**(2k)`` the square of ``z**k``, each power once; no ``pow`` call), ``1/2`` and ``-1/2`` become ``sqrt``,
   other exponents ``pow``;
 - ``exp, log, sqrt, expm1, log1p, sin, cos, tan, tanh, atan2, Abs, sign, Min, Max``;
 - relations, ``And/Or/Not/ITE``, and ``Piecewise`` -> nested ``if_else``. CasADi evaluates both sides
@@ -31,23 +31,6 @@ class TranslationError(TypeError):
     pass
 
 
-def _integer_power(base: ca.SX, n: int) -> ca.SX:
-    """``base**n`` for integer n by repeated squaring (no pow call in the emitted C)."""
-    if n == 0:
-        return ca.SX(1.0)
-    if n < 0:
-        return 1.0 / _integer_power(base, -n)
-    result = None
-    square = base
-    while n:
-        if n & 1:
-            result = square if result is None else result * square
-        n >>= 1
-        if n:
-            square = square * square
-    return result
-
-
 _UNARY: dict[type, Callable[[ca.SX], ca.SX]] = {
     sp.exp: ca.exp,
     sp.log: ca.log,
@@ -69,6 +52,7 @@ class Translator:
 
     def __init__(self, symbols: Mapping[sp.Symbol, ca.SX], functions: Mapping[str, ca.Function] | None = None):
         self.memo: dict[sp.Basic, ca.SX] = dict(symbols)
+        self.powers: dict[tuple[sp.Basic, int], ca.SX] = {}
         self.functions = dict(functions or {})
 
     def __call__(self, expr: sp.Basic) -> ca.SX:
@@ -121,7 +105,7 @@ class Translator:
         if e.is_Pow:
             base, exponent = e.args
             if exponent.is_Integer:
-                return _integer_power(self(base), int(exponent))
+                return self._integer_power(base, int(exponent))
             if exponent == sp.Rational(1, 2):
                 return ca.sqrt(self(base))
             if exponent == sp.Rational(-1, 2):
@@ -169,6 +153,26 @@ class Translator:
         if func is sp.Not:
             return ca.logic_not(self(e.args[0]))
         raise TranslationError(f"no CasADi translation for {func.__name__}: {e}")
+
+    def _integer_power(self, base: sp.Basic, n: int) -> ca.SX:
+        """``base**n``: ``base**(2k)`` the square of ``base**k``, ``base**(2k+1)`` that times ``base``,
+        each power memoised per base (not through sympy, which would rewrite ``exp(y)**2`` as
+        ``exp(2 y)``), so every power of a base is computed once however many polynomials use it
+        (derive/polynomial.py), and no ``pow`` is called."""
+        if n < 0:
+            return 1.0 / self._integer_power(base, -n)
+        if n == 0:
+            return ca.SX(1.0)
+        if n == 1:
+            return self(base)
+        key = (base, n)
+        if key not in self.powers:
+            if n % 2:
+                self.powers[key] = self._integer_power(base, n - 1) * self(base)
+            else:
+                half = self._integer_power(base, n // 2)
+                self.powers[key] = half * half
+        return self.powers[key]
 
     def _add(self, e: sp.Add) -> ca.SX:
         # ``b^c - 1`` (c not an integer) -> expm1(c log b): exact where b^c is near 1

@@ -1,10 +1,14 @@
 """[R] The divided forms of THEORY §6.2 (derive/divided.py): exact, series-continuous, finite."""
+import math
+
+import casadi as ca
 import mpmath
 import numpy as np
 import pytest
 import sympy as sp
 
 from derive import divided as dv
+from derive.translate import Translator
 from reference import _MODULES
 
 N_VALUES = (sp.Integer(1), sp.Rational(7, 5))
@@ -66,3 +70,33 @@ def test_isothermal_force_quotient_is_one_division():
     assert not k.atoms(log1p, expm1, sp.Piecewise, sp.log, sp.exp)
     assert sp.simplify(dv.force_quotient_exact(dv.z, sp.Integer(1)) - dv.definitions(1)["K"]) == 0
     assert k.subs(dv.z, -2) == 1 / (1 + dv.Z_FLOOR)
+
+
+def _longest_chain(f) -> int:
+    """Operations on the longest dependent chain of a CasADi SX function (inputs and constants 0)."""
+    depth: dict[int, int] = {}
+    longest = 0
+    for k in range(f.n_instructions()):
+        op, i, o = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
+        if op in (ca.OP_CONST, ca.OP_INPUT):
+            depth[o[0]] = 0
+        elif op == ca.OP_OUTPUT:
+            longest = max(longest, depth[i[0]])
+        else:
+            depth[o[0]] = 1 + max(depth[j] for j in i if j >= 0)
+    return longest
+
+
+@pytest.mark.parametrize("n, name", [(sp.Integer(1), "g"), (sp.Integer(1), "H"), (sp.Rational(7, 5), "g"),
+                                     (sp.Rational(7, 5), "H"), (sp.Rational(7, 5), "K")])
+def test_series_are_evaluated_in_estrins_order(n, name):
+    """The Taylor polynomial of SERIES_ORDER terms is the same polynomial, and its chain is
+    ``2 ceil(log2 SERIES_ORDER)`` operations long, not Horner's ``2 (SERIES_ORDER - 1)``."""
+    definition = dv.definitions(n)[name]
+    poly = dv.series_polynomial(definition)
+    assert sp.expand(poly - sp.series(definition, dv.z, 0, dv.SERIES_ORDER).removeO()) == 0
+    x = ca.SX.sym("z")
+    f = ca.Function("p", [x], [Translator({dv.z: x})(poly)])
+    levels = math.ceil(math.log2(dv.SERIES_ORDER))
+    assert _longest_chain(f) <= 2 * levels < 2 * (dv.SERIES_ORDER - 1)
+    assert float(f(0.005)) == pytest.approx(float(poly.subs(dv.z, sp.Rational(1, 200))), rel=1e-15)

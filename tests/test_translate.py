@@ -99,3 +99,16 @@ def test_an_undefined_function_becomes_a_call_of_the_casadi_function_named():
     assert float(f(2.0)) == 30.0
     with pytest.raises(TranslationError, match="other has no CasADi function"):
         Translator({x: xs})(sp.Function("other")(x))
+
+
+def test_every_integer_power_of_a_base_is_computed_once():
+    """``z**8`` is the square of ``z**4``, which the ``z**4`` term shares, and so on: four
+    multiplications for the four powers (repeated squaring per power would take eight)."""
+    z = sp.Symbol("z")
+    x = ca.SX.sym("z")
+    f = ca.Function("f", [x], [Translator({z: x})(z**2 + z**3 + z**4 + z**8)])
+    muls = sum(f.instruction_id(k) in (ca.OP_MUL, ca.OP_SQ) for k in range(f.n_instructions()))
+    assert muls == 4
+    assert float(f(1.1)) == pytest.approx(1.1**2 + 1.1**3 + 1.1**4 + 1.1**8, rel=1e-15)
+    inverse = ca.Function("g", [x], [Translator({z: x})(z**-3)])
+    assert float(inverse(2.0)) == 0.125

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      934
  *   energy_rates                    817
- *   controller_init                 418
- *   controller_step                2203
+ *   controller_init                 423
+ *   controller_step                2213
  *   design_flows                    289
  */
 /* ========================================================================================== */
@@ -248,7 +248,7 @@ int hpa_adb_f32_energy_rates(const float *in, float *out);
 /* hpa_adb_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
  *   in:  meas[5] (mixed), params[16] (mixed)
  *   out: state[11] (mixed)
- *   operations: 418 (add 109, mul 127, div 35, sqrt 2, transcendental 18, compare 80, select 47) */
+ *   operations: 423 (add 108, mul 133, div 35, sqrt 2, transcendental 18, compare 80, select 47) */
 #define HPA_ADB_F32_CONTROLLER_INIT_N_IN 21
 #define HPA_ADB_F32_CONTROLLER_INIT_N_OUT 11
 #define HPA_ADB_F32_CONTROLLER_INIT_N_WORK 32  /* scalar temporaries on the stack */
@@ -292,10 +292,10 @@ int hpa_adb_f32_controller_init(const float *in, float *out);
 /* hpa_adb_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2203 (add 631, mul 574, div 120, sqrt 10, transcendental 45, compare 461, select 362) */
+ *   operations: 2213 (add 629, mul 586, div 120, sqrt 10, transcendental 45, compare 461, select 362) */
 #define HPA_ADB_F32_CONTROLLER_STEP_N_IN 32
 #define HPA_ADB_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 153  /* scalar temporaries on the stack */
+#define HPA_ADB_F32_CONTROLLER_STEP_N_WORK 156  /* scalar temporaries on the stack */
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     abfb67ebcc74dfe04f90366c45b3ec53f100de06fc7c30244c1dd63987b78588
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      934
  *   energy_rates                    817
- *   controller_init                 418
- *   controller_step                2138
+ *   controller_init                 423
+ *   controller_step                2148
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_IM_ADB_F32_H
@@ -245,7 +245,7 @@ int hpa_im_adb_f32_energy_rates(const float *in, float *out);
 /* hpa_im_adb_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3, §9; tests/test_metering.py
  *   in:  meas[6] (mixed), params[22] (mixed)
  *   out: state[14] (mixed)
- *   operations: 418 (add 109, mul 127, div 35, sqrt 2, transcendental 18, compare 80, select 47) */
+ *   operations: 423 (add 108, mul 133, div 35, sqrt 2, transcendental 18, compare 80, select 47) */
 #define HPA_IM_ADB_F32_CONTROLLER_INIT_N_IN 28
 #define HPA_IM_ADB_F32_CONTROLLER_INIT_N_OUT 14
 #define HPA_IM_ADB_F32_CONTROLLER_INIT_N_WORK 33  /* scalar temporaries on the stack */
@@ -299,10 +299,10 @@ int hpa_im_adb_f32_controller_init(const float *in, float *out);
 /* hpa_im_adb_f32_controller_step: one fixed-step update of the passive amplifier on two 3/2 valves, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[14] (mixed), meas[6] (mixed), params[22] (mixed)
  *   out: u[2] (m^2), next_state[14] (mixed), diag[27] (mixed), command[2] (m^2)
- *   operations: 2138 (add 627, mul 551, div 108, sqrt 10, transcendental 45, compare 441, select 356) */
+ *   operations: 2148 (add 625, mul 563, div 108, sqrt 10, transcendental 45, compare 441, select 356) */
 #define HPA_IM_ADB_F32_CONTROLLER_STEP_N_IN 42
 #define HPA_IM_ADB_F32_CONTROLLER_STEP_N_OUT 45
-#define HPA_IM_ADB_F32_CONTROLLER_STEP_N_WORK 169  /* scalar temporaries on the stack */
+#define HPA_IM_ADB_F32_CONTROLLER_STEP_N_WORK 175  /* scalar temporaries on the stack */
 #define HPA_IM_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_IM_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_IM_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     ccc66fc322b149d46192091005d2074ab3e1db5cdb10ca5d785e4dd716d46381
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      235
  *   energy_rates                    111
- *   controller_init                 141
- *   controller_step                1526
+ *   controller_init                 146
+ *   controller_step                1532
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_IM_ISO_H
@@ -245,7 +245,7 @@ int hpa_im_iso_energy_rates(const double *in, double *out);
 /* hpa_im_iso_controller_init: initial controller state from the first measurement. [R] THEORY §6.3, §9; tests/test_metering.py
  *   in:  meas[6] (mixed), params[22] (mixed)
  *   out: state[14] (mixed)
- *   operations: 141 (add 44, mul 33, div 8, sqrt 1, transcendental 2, compare 32, select 21) */
+ *   operations: 146 (add 43, mul 37, div 10, sqrt 1, transcendental 2, compare 32, select 21) */
 #define HPA_IM_ISO_CONTROLLER_INIT_N_IN 28
 #define HPA_IM_ISO_CONTROLLER_INIT_N_OUT 14
 #define HPA_IM_ISO_CONTROLLER_INIT_N_WORK 28  /* scalar temporaries on the stack */
@@ -299,10 +299,10 @@ int hpa_im_iso_controller_init(const double *in, double *out);
 /* hpa_im_iso_controller_step: one fixed-step update of the passive amplifier on two 3/2 valves, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[14] (mixed), meas[6] (mixed), params[22] (mixed)
  *   out: u[2] (m^2), next_state[14] (mixed), diag[27] (mixed), command[2] (m^2)
- *   operations: 1526 (add 480, mul 331, div 57, sqrt 6, transcendental 7, compare 345, select 300) */
+ *   operations: 1532 (add 478, mul 323, div 73, sqrt 6, transcendental 7, compare 345, select 300) */
 #define HPA_IM_ISO_CONTROLLER_STEP_N_IN 42
 #define HPA_IM_ISO_CONTROLLER_STEP_N_OUT 45
-#define HPA_IM_ISO_CONTROLLER_STEP_N_WORK 148  /* scalar temporaries on the stack */
+#define HPA_IM_ISO_CONTROLLER_STEP_N_WORK 154  /* scalar temporaries on the stack */
 #define HPA_IM_ISO_CONTROLLER_STEP_IN_STATE 0
 #define HPA_IM_ISO_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_IM_ISO_CONTROLLER_STEP_IN_STATE_XV_DOT 1

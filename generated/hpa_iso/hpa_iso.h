@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     129b7034976557a17450af6305ddf6310e0e8e20b6a3aecd55768df088369040
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      235
  *   energy_rates                    111
- *   controller_init                 141
- *   controller_step                1584
+ *   controller_init                 146
+ *   controller_step                1590
  *   design_flows                    275
  */
 /* ========================================================================================== */
@@ -248,7 +248,7 @@ int hpa_iso_energy_rates(const double *in, double *out);
 /* hpa_iso_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
  *   in:  meas[5] (mixed), params[16] (mixed)
  *   out: state[11] (mixed)
- *   operations: 141 (add 44, mul 33, div 8, sqrt 1, transcendental 2, compare 32, select 21) */
+ *   operations: 146 (add 43, mul 37, div 10, sqrt 1, transcendental 2, compare 32, select 21) */
 #define HPA_ISO_CONTROLLER_INIT_N_IN 21
 #define HPA_ISO_CONTROLLER_INIT_N_OUT 11
 #define HPA_ISO_CONTROLLER_INIT_N_WORK 27  /* scalar temporaries on the stack */
@@ -292,10 +292,10 @@ int hpa_iso_controller_init(const double *in, double *out);
 /* hpa_iso_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1584 (add 484, mul 346, div 70, sqrt 6, transcendental 7, compare 365, select 306) */
+ *   operations: 1590 (add 482, mul 338, div 86, sqrt 6, transcendental 7, compare 365, select 306) */
 #define HPA_ISO_CONTROLLER_STEP_N_IN 32
 #define HPA_ISO_CONTROLLER_STEP_N_OUT 35
-#define HPA_ISO_CONTROLLER_STEP_N_WORK 133  /* scalar temporaries on the stack */
+#define HPA_ISO_CONTROLLER_STEP_N_WORK 135  /* scalar temporaries on the stack */
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ISO_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     4fc43b991c9f86a269da7292f90abe5ea5f61129127654cf7b69a50a96780c25
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      934
  *   energy_rates                    817
- *   controller_init                 418
- *   controller_step                2213
+ *   controller_init                 423
+ *   controller_step                2223
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ADB_F32_H
@@ -247,7 +247,7 @@ int hpa_rs_adb_f32_energy_rates(const float *in, float *out);
 /* hpa_rs_adb_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3, §9; tests/test_metering.py
  *   in:  meas[6] (mixed), params[16] (mixed)
  *   out: state[11] (mixed)
- *   operations: 418 (add 109, mul 127, div 35, sqrt 2, transcendental 18, compare 80, select 47) */
+ *   operations: 423 (add 108, mul 133, div 35, sqrt 2, transcendental 18, compare 80, select 47) */
 #define HPA_RS_ADB_F32_CONTROLLER_INIT_N_IN 22
 #define HPA_RS_ADB_F32_CONTROLLER_INIT_N_OUT 11
 #define HPA_RS_ADB_F32_CONTROLLER_INIT_N_WORK 32  /* scalar temporaries on the stack */
@@ -292,10 +292,10 @@ int hpa_rs_adb_f32_controller_init(const float *in, float *out);
 /* hpa_rs_adb_f32_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2213 (add 633, mul 574, div 120, sqrt 10, transcendental 45, compare 465, select 366) */
+ *   operations: 2223 (add 631, mul 586, div 120, sqrt 10, transcendental 45, compare 465, select 366) */
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_RS_ADB_F32_CONTROLLER_STEP_N_WORK 154  /* scalar temporaries on the stack */
+#define HPA_RS_ADB_F32_CONTROLLER_STEP_N_WORK 157  /* scalar temporaries on the stack */
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_RS_ADB_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     f39c803f5c744aba5b71210aa9989a039ca4678bd999a70d938733a215b8a5b9
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      235
  *   energy_rates                    111
- *   controller_init                 141
- *   controller_step                1594
+ *   controller_init                 146
+ *   controller_step                1600
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ISO_F32_H
@@ -247,7 +247,7 @@ int hpa_rs_iso_f32_energy_rates(const float *in, float *out);
 /* hpa_rs_iso_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3, §9; tests/test_metering.py
  *   in:  meas[6] (mixed), params[16] (mixed)
  *   out: state[11] (mixed)
- *   operations: 141 (add 44, mul 33, div 8, sqrt 1, transcendental 2, compare 32, select 21) */
+ *   operations: 146 (add 43, mul 37, div 10, sqrt 1, transcendental 2, compare 32, select 21) */
 #define HPA_RS_ISO_F32_CONTROLLER_INIT_N_IN 22
 #define HPA_RS_ISO_F32_CONTROLLER_INIT_N_OUT 11
 #define HPA_RS_ISO_F32_CONTROLLER_INIT_N_WORK 27  /* scalar temporaries on the stack */
@@ -292,10 +292,10 @@ int hpa_rs_iso_f32_controller_init(const float *in, float *out);
 /* hpa_rs_iso_f32_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 1594 (add 486, mul 346, div 70, sqrt 6, transcendental 7, compare 369, select 310) */
+ *   operations: 1600 (add 484, mul 338, div 86, sqrt 6, transcendental 7, compare 369, select 310) */
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_RS_ISO_F32_CONTROLLER_STEP_N_WORK 133  /* scalar temporaries on the stack */
+#define HPA_RS_ISO_F32_CONTROLLER_STEP_N_WORK 135  /* scalar temporaries on the stack */
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_RS_ISO_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 210
  *   port_gains                      238
  *   energy_rates                    114
- *   controller_init                 141
- *   controller_step                1615
+ *   controller_init                 146
+ *   controller_step                1621
  *   design_flows                    275
  */
 /* ========================================================================================== */
@@ -248,7 +248,7 @@ int hpa_vertical_f32_energy_rates(const float *in, float *out);
 /* hpa_vertical_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
  *   in:  meas[5] (mixed), params[16] (mixed)
  *   out: state[11] (mixed)
- *   operations: 141 (add 44, mul 33, div 8, sqrt 1, transcendental 2, compare 32, select 21) */
+ *   operations: 146 (add 43, mul 37, div 10, sqrt 1, transcendental 2, compare 32, select 21) */
 #define HPA_VERTICAL_F32_CONTROLLER_INIT_N_IN 21
 #define HPA_VERTICAL_F32_CONTROLLER_INIT_N_OUT 11
 #define HPA_VERTICAL_F32_CONTROLLER_INIT_N_WORK 27  /* scalar temporaries on the stack */
@@ -292,10 +292,10 @@ int hpa_vertical_f32_controller_init(const float *in, float *out);
 /* hpa_vertical_f32_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (V)
- *   operations: 1615 (add 494, mul 349, div 70, sqrt 6, transcendental 7, compare 375, select 314) */
+ *   operations: 1621 (add 492, mul 341, div 86, sqrt 6, transcendental 7, compare 375, select 314) */
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_N_IN 32
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_N_OUT 35
-#define HPA_VERTICAL_F32_CONTROLLER_STEP_N_WORK 133  /* scalar temporaries on the stack */
+#define HPA_VERTICAL_F32_CONTROLLER_STEP_N_WORK 135  /* scalar temporaries on the stack */
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_IN_STATE 0
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_VERTICAL_F32_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   plant_step                    53643
  *   plant_init                       77

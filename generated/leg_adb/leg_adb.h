@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     502c037c663d9507f6a314d638968e011919fe2733a5cc57e0ea0dbce81cf180
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow_hip                   40
  *   valve_flows_hip                 134
@@ -35,8 +35,8 @@
  *   actuator_exergy_thigh           210
  *   port_gains_thigh                934
  *   energy_rates_thigh              818
- *   controller_init                1354
- *   controller_step                7764
+ *   controller_init                1369
+ *   controller_step                7830
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_LEG_ADB_H
@@ -473,7 +473,7 @@ int leg_adb_energy_rates_thigh(const double *in, double *out);
 /* leg_adb_controller_init: initial leg controller state from the first measurement. [R] THEORY §8; tests/test_leg.py
  *   in:  meas[21] (mixed), params[40] (mixed)
  *   out: state[45] (mixed)
- *   operations: 1354 (add 354, mul 392, div 105, sqrt 12, transcendental 63, compare 277, select 151) */
+ *   operations: 1369 (add 351, mul 410, div 105, sqrt 12, transcendental 63, compare 277, select 151) */
 #define LEG_ADB_CONTROLLER_INIT_N_IN 61
 #define LEG_ADB_CONTROLLER_INIT_N_OUT 45
 #define LEG_ADB_CONTROLLER_INIT_N_WORK 76  /* scalar temporaries on the stack */
@@ -591,10 +591,10 @@ int leg_adb_controller_init(const double *in, double *out);
 /* leg_adb_controller_step: one fixed-step update of the passive crawler-leg controller. [R] THEORY §8, §6.2-6.3, §7; tests/test_leg.py
  *   in:  state[45] (mixed), meas[21] (mixed), params[40] (mixed)
  *   out: u[6] (mixed), next_state[45] (mixed), diag[55] (mixed), command[6] (mixed)
- *   operations: 7764 (add 2291, mul 2005, div 423, sqrt 46, transcendental 201, compare 1641, select 1157) */
+ *   operations: 7830 (add 2285, mul 2077, div 423, sqrt 46, transcendental 201, compare 1641, select 1157) */
 #define LEG_ADB_CONTROLLER_STEP_N_IN 106
 #define LEG_ADB_CONTROLLER_STEP_N_OUT 112
-#define LEG_ADB_CONTROLLER_STEP_N_WORK 352  /* scalar temporaries on the stack */
+#define LEG_ADB_CONTROLLER_STEP_N_WORK 358  /* scalar temporaries on the stack */
 #define LEG_ADB_CONTROLLER_STEP_IN_STATE 0
 #define LEG_ADB_CONTROLLER_STEP_IN_STATE_QV1 0
 #define LEG_ADB_CONTROLLER_STEP_IN_STATE_QV2 1

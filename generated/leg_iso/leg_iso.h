@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     832ea9e0c3e15815f8a35eafbc6c66db7c3766d3d448e380157301f57191754d
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow_hip                   40
  *   valve_flows_hip                 134
@@ -35,8 +35,8 @@
  *   actuator_exergy_thigh           210
  *   port_gains_thigh                238
  *   energy_rates_thigh              114
- *   controller_init                 523
- *   controller_step                5795
+ *   controller_init                 538
+ *   controller_step                5845
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_LEG_ISO_H
@@ -473,7 +473,7 @@ int leg_iso_energy_rates_thigh(const double *in, double *out);
 /* leg_iso_controller_init: initial leg controller state from the first measurement. [R] THEORY §8; tests/test_leg.py
  *   in:  meas[21] (mixed), params[40] (mixed)
  *   out: state[45] (mixed)
- *   operations: 523 (add 159, mul 110, div 24, sqrt 9, transcendental 15, compare 133, select 73) */
+ *   operations: 538 (add 156, mul 122, div 30, sqrt 9, transcendental 15, compare 133, select 73) */
 #define LEG_ISO_CONTROLLER_INIT_N_IN 61
 #define LEG_ISO_CONTROLLER_INIT_N_OUT 45
 #define LEG_ISO_CONTROLLER_INIT_N_WORK 51  /* scalar temporaries on the stack */
@@ -591,10 +591,10 @@ int leg_iso_controller_init(const double *in, double *out);
 /* leg_iso_controller_step: one fixed-step update of the passive crawler-leg controller. [R] THEORY §8, §6.2-6.3, §7; tests/test_leg.py
  *   in:  state[45] (mixed), meas[21] (mixed), params[40] (mixed)
  *   out: u[6] (mixed), next_state[45] (mixed), diag[55] (mixed), command[6] (mixed)
- *   operations: 5795 (add 1824, mul 1299, div 269, sqrt 34, transcendental 67, compare 1329, select 973) */
+ *   operations: 5845 (add 1818, mul 1299, div 325, sqrt 34, transcendental 67, compare 1329, select 973) */
 #define LEG_ISO_CONTROLLER_STEP_N_IN 106
 #define LEG_ISO_CONTROLLER_STEP_N_OUT 112
-#define LEG_ISO_CONTROLLER_STEP_N_WORK 328  /* scalar temporaries on the stack */
+#define LEG_ISO_CONTROLLER_STEP_N_WORK 327  /* scalar temporaries on the stack */
 #define LEG_ISO_CONTROLLER_STEP_IN_STATE 0
 #define LEG_ISO_CONTROLLER_STEP_IN_STATE_QV1 0
 #define LEG_ISO_CONTROLLER_STEP_IN_STATE_QV2 1

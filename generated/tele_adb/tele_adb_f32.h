@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      934
  *   energy_rates                    817
- *   controller_init                1045
- *   controller_step                4494
+ *   controller_init                1067
+ *   controller_step                4550
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ADB_F32_H
@@ -247,7 +247,7 @@ int tele_adb_f32_energy_rates(const float *in, float *out);
 /* tele_adb_f32_controller_init: initial teleoperator state from the first measurement. [R] THEORY §7; tests/test_teleoperator.py
  *   in:  meas[9] (mixed), params[21] (mixed)
  *   out: state[18] (mixed)
- *   operations: 1045 (add 282, mul 326, div 74, sqrt 4, transcendental 52, compare 192, select 115) */
+ *   operations: 1067 (add 280, mul 350, div 74, sqrt 4, transcendental 52, compare 192, select 115) */
 #define TELE_ADB_F32_CONTROLLER_INIT_N_IN 30
 #define TELE_ADB_F32_CONTROLLER_INIT_N_OUT 18
 #define TELE_ADB_F32_CONTROLLER_INIT_N_WORK 18  /* scalar temporaries on the stack */
@@ -307,7 +307,7 @@ int tele_adb_f32_controller_init(const float *in, float *out);
 /* tele_adb_f32_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 4494 (add 1266, mul 1120, div 237, sqrt 20, transcendental 115, compare 1033, select 703) */
+ *   operations: 4550 (add 1262, mul 1180, div 237, sqrt 20, transcendental 115, compare 1033, select 703) */
 #define TELE_ADB_F32_CONTROLLER_STEP_N_IN 48
 #define TELE_ADB_F32_CONTROLLER_STEP_N_OUT 53
 #define TELE_ADB_F32_CONTROLLER_STEP_N_WORK 135  /* scalar temporaries on the stack */

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_electric.toml; edit that file or derive/ and run `make generate`.
  * model hash:     b7a6ba64b9b149198ade6b8ef25a6d9e6e93866b3e0d457a4c0d49a2e7f79b9a
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      235
  *   energy_rates                    111
- *   controller_init                 241
- *   controller_step                1887
+ *   controller_init                 252
+ *   controller_step                1909
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ELECTRIC_H
@@ -247,7 +247,7 @@ int tele_electric_energy_rates(const double *in, double *out);
 /* tele_electric_controller_init: initial teleoperator state from the first measurement. [R] THEORY §7; tests/test_teleoperator.py
  *   in:  meas[7] (mixed), params[21] (mixed)
  *   out: state[16] (mixed)
- *   operations: 241 (add 73, mul 59, div 12, sqrt 1, transcendental 4, compare 57, select 35) */
+ *   operations: 252 (add 72, mul 61, div 22, sqrt 1, transcendental 4, compare 57, select 35) */
 #define TELE_ELECTRIC_CONTROLLER_INIT_N_IN 28
 #define TELE_ELECTRIC_CONTROLLER_INIT_N_OUT 16
 #define TELE_ELECTRIC_CONTROLLER_INIT_N_WORK 13  /* scalar temporaries on the stack */
@@ -303,7 +303,7 @@ int tele_electric_controller_init(const double *in, double *out);
 /* tele_electric_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[16] (mixed), meas[7] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[16] (mixed), diag[27] (mixed), command[2] (mixed)
- *   operations: 1887 (add 564, mul 352, div 76, sqrt 6, transcendental 11, compare 520, select 358) */
+ *   operations: 1909 (add 562, mul 356, div 96, sqrt 6, transcendental 11, compare 520, select 358) */
 #define TELE_ELECTRIC_CONTROLLER_STEP_N_IN 44
 #define TELE_ELECTRIC_CONTROLLER_STEP_N_OUT 47
 #define TELE_ELECTRIC_CONTROLLER_STEP_N_WORK 126  /* scalar temporaries on the stack */

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_iso.toml; edit that file or derive/ and run `make generate`.
  * model hash:     a3dd1251d02f9c3ae24678313ac5728bdcfc0f6ada16fc8aef965e4fa5022515
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      235
  *   energy_rates                    111
- *   controller_init                 455
- *   controller_step                3140
+ *   controller_init                 477
+ *   controller_step                3184
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ISO_F32_H
@@ -247,7 +247,7 @@ int tele_iso_f32_energy_rates(const float *in, float *out);
 /* tele_iso_f32_controller_init: initial teleoperator state from the first measurement. [R] THEORY §7; tests/test_teleoperator.py
  *   in:  meas[9] (mixed), params[21] (mixed)
  *   out: state[18] (mixed)
- *   operations: 455 (add 146, mul 118, div 24, sqrt 2, transcendental 8, compare 94, select 63) */
+ *   operations: 477 (add 144, mul 122, div 44, sqrt 2, transcendental 8, compare 94, select 63) */
 #define TELE_ISO_F32_CONTROLLER_INIT_N_IN 30
 #define TELE_ISO_F32_CONTROLLER_INIT_N_OUT 18
 #define TELE_ISO_F32_CONTROLLER_INIT_N_WORK 18  /* scalar temporaries on the stack */
@@ -307,7 +307,7 @@ int tele_iso_f32_controller_init(const float *in, float *out);
 /* tele_iso_f32_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 3140 (add 946, mul 638, div 133, sqrt 12, transcendental 19, compare 817, select 575) */
+ *   operations: 3184 (add 942, mul 646, div 173, sqrt 12, transcendental 19, compare 817, select 575) */
 #define TELE_ISO_F32_CONTROLLER_STEP_N_IN 48
 #define TELE_ISO_F32_CONTROLLER_STEP_N_OUT 53
 #define TELE_ISO_F32_CONTROLLER_STEP_N_WORK 135  /* scalar temporaries on the stack */

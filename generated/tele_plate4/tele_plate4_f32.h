@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_plate4.toml; edit that file or derive/ and run `make generate`.
  * model hash:     aa955e07a77d18fd0b19dcb4f8cd9b7af95e59e3c255f3590e88443d3f8b4dd0
- * generator hash: 7e1fb94e7fb9bfc9d48a834df75488d7c244add4fcfdec307171d984b019fbe6
+ * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                      235
  *   energy_rates                    111
- *   controller_init                1130
- *   controller_step                7541
+ *   controller_init                1185
+ *   controller_step                7651
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_PLATE4_F32_H
@@ -247,7 +247,7 @@ int tele_plate4_f32_energy_rates(const float *in, float *out);
 /* tele_plate4_f32_controller_init: initial teleoperator state from the first measurement. [R] THEORY §7; tests/test_teleoperator.py
  *   in:  meas[21] (mixed), params[36] (mixed)
  *   out: state[39] (mixed)
- *   operations: 1130 (add 365, mul 295, div 60, sqrt 5, transcendental 20, compare 232, select 153) */
+ *   operations: 1185 (add 360, mul 305, div 110, sqrt 5, transcendental 20, compare 232, select 153) */
 #define TELE_PLATE4_F32_CONTROLLER_INIT_N_IN 57
 #define TELE_PLATE4_F32_CONTROLLER_INIT_N_OUT 39
 #define TELE_PLATE4_F32_CONTROLLER_INIT_N_WORK 33  /* scalar temporaries on the stack */
@@ -355,7 +355,7 @@ int tele_plate4_f32_controller_init(const float *in, float *out);
 /* tele_plate4_f32_controller_step: one fixed-step update of the passive teleoperator, 4 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[39] (mixed), meas[21] (mixed), params[36] (mixed)
  *   out: u[5] (mixed), next_state[39] (mixed), diag[64] (mixed), command[5] (mixed)
- *   operations: 7541 (add 2263, mul 1550, div 316, sqrt 30, transcendental 43, compare 1963, select 1376) */
+ *   operations: 7651 (add 2253, mul 1570, div 416, sqrt 30, transcendental 43, compare 1963, select 1376) */
 #define TELE_PLATE4_F32_CONTROLLER_STEP_N_IN 96
 #define TELE_PLATE4_F32_CONTROLLER_STEP_N_OUT 113
 #define TELE_PLATE4_F32_CONTROLLER_STEP_N_WORK 258  /* scalar temporaries on the stack */
