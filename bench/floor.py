@@ -58,7 +58,13 @@ the static operation counts:
    rounds run in :data:`BATCHES` batches; the figures are the least over all of them, and
    ``disturbed`` is true unless at least two batches' own ratios (``throughput_batches``) are within
    :data:`DISTURBED_SPREAD` of that ratio (a load that comes and goes moves the function and the
-   kernel differently; a load over one batch alone leaves the least times to the others).
+   kernel differently; a load over one batch alone leaves the least times to the others). A load
+   that lasts over every batch can leave them agreeing on a wrong ratio (a busy sibling core slows
+   the high-throughput kernel about twice as much as the step), so with the bench's own C time of
+   the function on all the points (``table_ns``) each round also times the step on all of them
+   (``all_points_ns``, the least), and ``disturbed`` is true too when the two differ by more than
+   :data:`DISTURBED_SPREAD`: the same function on the same points in the same loop, so only the
+   machine can make them differ.
    ``floor_ns`` is the libm replay's time per call and ``ratio`` the function's time over it;
    ``throughput_floor_ns`` is the kernel's and ``throughput_ratio`` the function's time over it.
 """
@@ -145,7 +151,8 @@ CHAINS = 8  # independent chains per class and gap in the throughput kernel
 # The floor's timing rounds run in BATCHES batches (each of the bench's ``rounds``, about 0.5 s with the
 # full settings); the figures are the least over all rounds, and unless two batches' own C / throughput
 # floor ratios are within DISTURBED_SPREAD of that ratio the machine disturbed the measurement: `make
-# bench` then reports the target as disturbed, not met or missed.
+# bench` then reports the target as disturbed, not met or missed; so it does when the step on all
+# the points, timed in these rounds too, is not within DISTURBED_SPREAD of the bench's table.
 BATCHES = 3
 DISTURBED_SPREAD = 1.05
 # the floating-point classes counted and replayed (``blend`` is counted; baseline x86-64 has none)
@@ -560,13 +567,16 @@ def _tools() -> bool:
 
 
 def libm_floor(compiled_model, symbol: str, points: np.ndarray, n_in: int, n_out: int, harness,
-               rounds: int, block_s: float, casadi_function=None, latencies: dict[str, float] | None = None) -> dict:
+               rounds: int, block_s: float, casadi_function=None, latencies: dict[str, float] | None = None,
+               table_ns: float | None = None) -> dict:
     """The two floors of ``symbol`` on ``points`` (see the module doc) and the function's time beside
     them: the libm replay (``floor_ns``, ``ratio``) and the throughput kernel (``throughput_floor_ns``,
     ``throughput_ratio``; None without valgrind and objdump), timed in the same rounds. With the
     ``casadi_function`` and the measured ``latencies`` (bench/latency.py), also its latency floor on
     the same points (``latency_floor_ns``, ``latency_ratio``) and the function's time over the larger
-    of the throughput and latency floors (``bound_ratio``)."""
+    of the throughput and latency floors (``bound_ratio``). With ``table_ns``, the function's time on
+    all ``points`` elsewhere in the same bench, the rounds time it on all of them too and a
+    disagreement marks the floor ``disturbed`` (module doc, step 5)."""
     from runtime.build import compile_shared
 
     calls = record_calls(compiled_model, symbol, points, n_out)
@@ -585,6 +595,8 @@ def libm_floor(compiled_model, symbol: str, points: np.ndarray, n_in: int, n_out
     step = ctypes.cast(getattr(step_lib, symbol), ctypes.c_void_p).value
     n_calls_seq = max(len(sequence), 1)
     out_step = np.zeros((len(rows), n_out))
+    all_in = np.ascontiguousarray(points, dtype=float)
+    out_all = np.zeros((len(all_in), n_out))
     result: dict = {}
     kernel = None
     if not _tools():
@@ -618,16 +630,20 @@ def libm_floor(compiled_model, symbol: str, points: np.ndarray, n_in: int, n_out
             "kernel_libm_instructions_per_call": executed["libm_instructions"],
         })
 
-    def timed(fn, data, width, out, out_width, reps):
+    def timed(fn, data, width, out, out_width, reps, n=None):
         return harness.pneupass_bench_loop(fn, data.ctypes.data, width, out.ctypes.data, out_width,
-                                           len(rows), reps) / reps
+                                           len(rows) if n is None else n, reps) / reps
 
     reps = max(1, int(block_s * 1e9 / max(timed(step, step_in, n_in, out_step, n_out, 200), 1.0)))
     batches = []
     for _ in range(BATCHES):
-        batch = {"step": float("inf"), "floor": float("inf"), "throughput": float("inf")}
+        batch = {"step": float("inf"), "floor": float("inf"), "throughput": float("inf"),
+                 **({"all_points": float("inf")} if table_ns is not None else {})}
         for _ in range(rounds):
             batch["step"] = min(batch["step"], timed(step, step_in, n_in, out_step, n_out, reps))
+            if table_ns is not None:
+                batch["all_points"] = min(batch["all_points"],
+                                          timed(step, all_in, n_in, out_all, n_out, reps, len(all_in)))
             batch["floor"] = min(batch["floor"], timed(replay, args, n_calls_seq, out_replay, width, reps))
             if kernel is not None:
                 batch["throughput"] = min(batch["throughput"], timed(kernel_fn, kernel_in, kernel["n_in"],
@@ -642,6 +658,11 @@ def libm_floor(compiled_model, symbol: str, points: np.ndarray, n_in: int, n_out
         result["throughput_ratio_spread"] = max(ratios) / min(ratios)
         result["throughput_batches_agreeing"] = agreeing
         result["disturbed"] = agreeing < 2
+        if table_ns is not None:
+            result["all_points_ns"], result["table_ns"] = best["all_points"], float(table_ns)
+            result["table_agrees"] = (max(best["all_points"], table_ns) / min(best["all_points"], table_ns)
+                                      <= DISTURBED_SPREAD)
+            result["disturbed"] = result["disturbed"] or not result["table_agrees"]
     throughput = best["throughput"] if kernel is not None else None
     if kernel is not None:
         values = out_kernel[:, :-1]  # the last slot holds the compares' integer

@@ -781,7 +781,7 @@ def run(quick: bool = False, models: list[str] | None = None, only: list[str] | 
                     latencies = measure_latencies()
                 results["functions"][f"{model_name}/{b.name}"]["libm_floor"] = libm_floor(
                     compiled, b.symbol, b.points, b.n_in, b.n_out, harness, settings.rounds, settings.block_s,
-                    b.casadi, latencies)
+                    b.casadi, latencies, table_ns=results["functions"][f"{model_name}/{b.name}"]["c_ns"])
                 phases[f"{model_name}/{b.name}_floor_s"] = time.perf_counter() - t0
         if any(b.name == CONTROLLER for b in benches):
             t0 = time.perf_counter()
@@ -907,6 +907,8 @@ def format_table(results: dict) -> str:
                          + (f"; its {len(f['throughput_batches'])} batches' ratios spread "
                             f"{f['throughput_ratio_spread']:.2f}x, {f['throughput_batches_agreeing']} of them "
                             f"within {round((DISTURBED_SPREAD - 1) * 100)} % of the ratio"
+                            + (f"; the step on all {f['points_total']} points {_fmt(f['all_points_ns'])} ns here, "
+                               f"{_fmt(f['table_ns'])} ns in the table" if f.get("all_points_ns") is not None else "")
                             + (": DISTURBED" if f.get("disturbed") else "")
                             if f.get("throughput_batches") else ""))
             if f.get("latency_floor_ns") is not None:
@@ -939,7 +941,8 @@ def format_table(results: dict) -> str:
         lines += [format_controllers(results), ""]
     lines.append("targets:")
     for t in results.get("targets", []):
-        mark = ("disturbed: the floor's batches disagree, run again on an idle machine" if t.get("disturbed")
+        mark = ("disturbed: the floor's rounds disagree (batches, or the step's time with the table's), "
+                "run again on an idle machine" if t.get("disturbed")
                 else {True: "met", False: "MISSED", None: "not measurable yet"}[t["met"]])
         rel = ">=" if "at_least" in t else "<="
         lines.append(f"  {t['target']:<62} {_fmt(t['measured']):>9} {rel} {_fmt(t['limit']):<6} {mark}")

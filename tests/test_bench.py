@@ -317,7 +317,9 @@ def test_throughput_floor_is_above_the_libm_floor(adiabatic_step):
     from bench.floor import libm_floor
 
     compiled, symbol, points, info = adiabatic_step
-    r = libm_floor(compiled, symbol, points, info["n_in"], info["n_out"], bench_run._harness_library(), 5, 0.002)
+    # a table time no machine gives: the step on all the points in these rounds cannot agree with it
+    r = libm_floor(compiled, symbol, points, info["n_in"], info["n_out"], bench_run._harness_library(), 5, 0.002,
+                   table_ns=1e-3)
     assert r["libm_calls"] > 0 and r["points"] >= 1
     assert r["throughput_floor_ns"] >= r["floor_ns"] > 0
     assert "latency_floor_ns" not in r  # only with the CasADi function and the latencies
@@ -338,7 +340,10 @@ def test_throughput_floor_is_above_the_libm_floor(adiabatic_step):
     assert r["throughput_ratio_spread"] == pytest.approx(max(ratios) / min(ratios))
     combined = r["throughput_ratio"]
     agreeing = sum(max(q, combined) / min(q, combined) <= DISTURBED_SPREAD for q in ratios)
-    assert r["throughput_batches_agreeing"] == agreeing and r["disturbed"] == (agreeing < 2)
+    assert r["throughput_batches_agreeing"] == agreeing
+    # the step on all the points, timed in the same rounds, against the bench's table
+    assert r["table_ns"] == 1e-3 and r["all_points_ns"] == min(b["all_points"] for b in batches) > 1.0
+    assert r["table_agrees"] is False and r["disturbed"] is True
 
 
 def _controller_results(model, process, floor, instructions, ns, ratios):
@@ -395,12 +400,22 @@ def test_a_disturbed_floor_is_neither_met_nor_missed():
     assert rows["hpa_iso/controller_step: x86 instructions per call"]["met"] is True  # the others stand
     table = bench_run.format_table({**results, "targets": list(rows.values())})
     assert "its 3 batches' ratios spread 1.17x, 1 of them within 5 % of the ratio: DISTURBED" in table
-    assert "disturbed: the floor's batches disagree, run again on an idle machine" in table
+    assert "disturbed: the floor's rounds disagree (batches, or the step's time with the table's), run again on an " \
+        "idle machine" in table
     markdown = bench_run.format_markdown({**results, "targets": list(rows.values())})
     assert "| 1.45 | <= 1.5 | disturbed |" in markdown
     floor["disturbed"] = False
     rows = {t["target"]: t for t in bench_run.check_targets(results)}
     assert rows[target["target"]]["met"] is True and "disturbed" not in rows[target["target"]]
+    # batches that agree, but on a load that lasted over all of them: the step on all the points
+    # in the floor's rounds disagrees with the bench's table (bench/floor.py ``table_ns``)
+    floor.update(throughput_batches_agreeing=3, throughput_ratio_spread=1.02, all_points_ns=220.0, table_ns=136.0,
+                 table_agrees=False, disturbed=True)
+    rows = {t["target"]: t for t in bench_run.check_targets(results)}
+    assert rows[target["target"]]["met"] is None
+    table = bench_run.format_table({**results, "targets": list(rows.values())})
+    assert "3 of them within 5 % of the ratio; the step on all 256 points 220 ns here, 136 ns in the table: " \
+        "DISTURBED" in table
 
 
 def test_latency_walk_follows_the_taken_side_and_adds_each_latency():
