@@ -20,18 +20,21 @@ The left side falls strictly from +inf to -inf on ``delta in (-y1, y2)``, so the
   sum is written ``-4 G c/(sqrt(.) - B)`` (both branches finite everywhere, see
   :func:`isothermal_offset`). Proved by tests/test_equilibrium.py::test_isothermal_root_*.
 - adiabatic [R]: no closed form. Halley's method (cubic; each step one log and one exp per chamber,
-  like Newton's) on the singularity-free form
-  ``r(delta) = a (1+z2)^gamma - (b + G (1+z2)^gamma)(1+z1)^gamma`` (``r`` has the sign of the force
-  balance on the open stroke, so a sign test keeps a bracket), started from ``delta_iso/gamma``,
-  bracketed in ``[-y1, y2]``, bisecting whenever the Halley point leaves the bracket, with a fixed
-  number of iterations so it emits as straight-line C. tests/test_equilibrium.py proves the
-  tolerance :data:`ADIABATIC_TOLERANCE` over the envelope :data:`ENVELOPE` on the generated C.
+  like Newton's, or near the balance the binomial series of ``(1+z)^gamma`` and no libm) on the
+  singularity-free form ``r(delta) = a (1+z2)^gamma - (b + G (1+z2)^gamma)(1+z1)^gamma`` (``r`` has
+  the sign of the force balance on the open stroke, so a sign test keeps a bracket), started from
+  ``delta_iso/gamma`` (or, in the controller, from one Halley step from the balance where that step
+  is nearly Newton's), bracketed in ``[-y1, y2]``, bisecting whenever the Halley point leaves the
+  bracket, with a fixed number of iterations so it emits as straight-line C.
+  tests/test_equilibrium.py proves the tolerance :data:`ADIABATIC_TOLERANCE` over the envelope
+  :data:`ENVELOPE` on the generated C, and the controller's over its own envelope.
 
 Other modules import :func:`equilibrium_offset` (CasADi) and :func:`isothermal_offset` (sympy).
 """
 from __future__ import annotations
 
 import contextlib
+from fractions import Fraction
 
 import casadi as ca
 import sympy as sp
@@ -39,6 +42,7 @@ import sympy as sp
 from .actuator import Cylinder
 from .chamber import polytropic_index
 from .gas import Gas
+from .polynomial import estrin
 
 # Halley iterations of the adiabatic root. With fewer, the worst case of the envelope below
 # (a chamber near vacuum asked for a force it can only give almost fully compressed) is not yet
@@ -58,6 +62,10 @@ _MIN_VOLUME_RATIO = 1e-30
 # The slope r' is negative near the root; where it is not, the Halley point is useless and the
 # step bisects. Clamping r' below -_FLAT_SLOPE keeps r/r' finite (also in float32).
 _FLAT_SLOPE = 1e-30
+# |z_i| below this in both chambers: (1 + z)^gamma by its binomial series of POWER_SERIES_TERMS
+# terms; the first omitted term is a hundredth of an ulp there (C(1.4, 10) R^10 = 1.6e-18)
+POWER_SERIES_RADIUS = 1 / 32
+POWER_SERIES_TERMS = 10
 
 
 def offset_coordinates(x, cyl: Cylinder):
@@ -91,35 +99,55 @@ def _iso_offset_casadi(a, b, G, y1, y2):
     return 2 * c / denominator
 
 
-def _pade_offset_casadi(a, b, G, y1, y2, gamma: float):
-    """Root of the force balance with ``(1+z)^-gamma`` replaced by its [1/1] Padé approximant
-    ``(1 + p z)/(1 + q z)``, ``p = (1 - gamma)/2``, ``q = (1 + gamma)/2`` (exact to O(z^3)) [R].
-
-    Multiplied by ``(1 + q z1)(1 + q z2)`` the balance is ``e + L delta + Q delta^2 = 0`` with
-    ``e = a - b - G``, ``L = (a p - b q - G q)/y1 - (a q - b p - G q)/y2``,
-    ``Q = (G q^2 - p q (a - b))/(y1 y2)``; the root through ``-e/L`` is
-    ``2 e/(sqrt(L^2 - 4 Q e) - L)``. Returns ``(delta, ok)``: ``ok`` false where that denominator is
-    not positive (``delta`` is then finite but meaningless)."""
-    p, q = (1 - gamma) / 2, (1 + gamma) / 2
-    e = a - b - G
-    L = (a * p - b * q - G * q) / y1 - (a * q - b * p - G * q) / y2
-    Q = (G * q * q - p * q * (a - b)) / (y1 * y2)
-    den = ca.sqrt(ca.fmax(L * L - 4 * Q * e, 0)) - L
-    ok = den > 0
-    return 2 * e / ca.if_else(ok, den, 1.0), ok
+def binomial_coefficients(gamma: float, terms: int = POWER_SERIES_TERMS) -> list[float]:
+    """``C(gamma, k) = prod_{j<k} (gamma - j)/(j + 1)``, ``k < terms``, computed exactly from the
+    rational nearest ``gamma`` and rounded once: ``(1 + z)^gamma = sum_k C(gamma, k) z^k``."""
+    g = Fraction(gamma).limit_denominator(10**6)
+    if float(g) != float(gamma):
+        g = Fraction(gamma)
+    out, c = [], Fraction(1)
+    for k in range(terms):
+        out.append(float(c))
+        c = c * (g - k) / (k + 1)
+    return out
 
 
-def adiabatic_residual(delta, a, b, G, y1, y2, gamma):
+def _halley_from_balance(a, b, G, iy1, iy2, gamma: float):
+    """``(delta, trusted)``: one Halley step of :func:`halley_step`'s residual from ``delta = 0``,
+    where ``w1 = w2 = 1`` make ``r``, ``r'`` and ``r''`` a few products (no series, no libm, no sqrt)
+    [R]. Halley's step is off by O(delta^3) like a Padé root of the balance, but where the curvature
+    term ``t = r r''/(2 r'^2)`` reaches 1/2 the ``1 - t`` form shrinks the step (far below the
+    root, and a step from there barely moves: the early stop would end the iteration at once), so
+    the start is ``trusted`` only where ``|r r''| < r'^2``: ``|t| < 1/2``.
+    tests/test_equilibrium.py::test_the_controller_root_trusts_the_balance_start_only_where_it_is_nearly_newtons."""
+    dw1, dw2 = gamma * iy1, -gamma * iy2
+    ddw1, ddw2 = (gamma - 1) * dw1 * iy1, -(gamma - 1) * dw2 * iy2
+    s = b + G
+    r = a - s
+    dr = (a - G) * dw2 - s * dw1
+    ddr = a * ddw2 - b * ddw1 - G * (ddw1 + 2 * dw1 * dw2 + ddw2)
+    slope = ca.fmin(dr, -_FLAT_SLOPE)
+    trusted = ca.fabs(r * ddr) < slope * slope
+    return -r * slope / ca.fmax(slope * slope - 0.5 * r * ddr, 0.5 * slope * slope), trusted
+
+
+def adiabatic_residual(delta, a, b, G, iy1, iy2, gamma):
     """``(r, dr/ddelta, d2r/ddelta2)`` of ``r = a w2 - (b + G w2) w1``, ``w_i = (1 + z_i)^gamma`` (CasADi) [R].
 
-    With ``v1 = 1 + delta/y1``, ``v2 = 1 - delta/y2``: ``w1' = gamma w1 q1``, ``w2' = gamma w2 q2``,
-    ``q1 = 1/(v1 y1)``, ``q2 = -1/(v2 y2)``, and ``w_i'' = (gamma - 1) w_i' q_i`` (one log and one exp
-    per chamber give all three)."""
-    v1 = ca.fmax(1 + delta / y1, _MIN_VOLUME_RATIO)
-    v2 = ca.fmax(1 - delta / y2, _MIN_VOLUME_RATIO)
-    w1 = ca.exp(gamma * ca.log(v1))
-    w2 = ca.exp(gamma * ca.log(v2))
-    q1, q2 = 1 / (v1 * y1), -1 / (v2 * y2)
+    ``iy_i = 1/y_i`` (computed once per root), ``z1 = delta iy1``, ``z2 = -delta iy2``. Where both
+    ``|z_i| < POWER_SERIES_RADIUS`` (near the balance, every closed-loop step of the shipped
+    scenarios) ``w_i`` is its binomial series in Estrin's order (no libm: a branch the emitted C
+    takes instead of the ``log`` and ``exp``), elsewhere ``exp(gamma log v_i)``, ``v_i = 1 + z_i``
+    clamped above 0. With ``q1 = iy1/v1``, ``q2 = -iy2/v2``: ``w1' = gamma w1 q1``,
+    ``w2' = gamma w2 q2``, and ``w_i'' = (gamma - 1) w_i' q_i``."""
+    z1, z2 = delta * iy1, -delta * iy2
+    v1 = ca.fmax(1 + z1, _MIN_VOLUME_RATIO)
+    v2 = ca.fmax(1 + z2, _MIN_VOLUME_RATIO)
+    near = ca.logic_and(ca.fabs(z1) < POWER_SERIES_RADIUS, ca.fabs(z2) < POWER_SERIES_RADIUS)
+    c = binomial_coefficients(gamma)
+    w1 = ca.if_else(near, estrin(c, z1), ca.exp(gamma * ca.log(v1)))
+    w2 = ca.if_else(near, estrin(c, z2), ca.exp(gamma * ca.log(v2)))
+    q1, q2 = iy1 / v1, -iy2 / v2
     dw1, dw2 = gamma * w1 * q1, gamma * w2 * q2  # d w_i / d delta
     ddw1, ddw2 = (gamma - 1) * dw1 * q1, (gamma - 1) * dw2 * q2
     s = b + G * w2
@@ -167,15 +195,14 @@ def halley_step(gamma: float) -> ca.Function:
     gamma, inline = float(gamma), _INLINE[-1]
     if (gamma, inline) not in _STEPS:
         v = ca.SX.sym("v", 8)
-        delta, lo, hi, a, b, G, y1, y2 = (v[i] for i in range(8))
-        r, dr, ddr = adiabatic_residual(delta, a, b, G, y1, y2, gamma)
+        delta, lo, hi, a, b, G, iy1, iy2 = (v[i] for i in range(8))
+        r, dr, ddr = adiabatic_residual(delta, a, b, G, iy1, iy2, gamma)
         left = r > 0
         lo = ca.if_else(left, delta, lo)
         hi = ca.if_else(left, hi, delta)
         slope = ca.fmin(dr, -_FLAT_SLOPE)
-        q = r / slope
-        t = ca.fmin(0.5 * q * ddr / slope, 0.5)
-        halley = delta - q / (1 - t)
+        # delta - q/(1 - t), q = r/slope, t = min(q r''/(2 slope), 1/2), as one division
+        halley = delta - r * slope / ca.fmax(slope * slope - 0.5 * r * ddr, 0.5 * slope * slope)
         inside = ca.logic_and(halley >= lo, halley <= hi)
         delta = ca.if_else(inside, halley, 0.5 * (lo + hi))
         _STEPS[gamma, inline] = ca.Function("adiabatic_root_step", [v], [ca.vertcat(delta, lo, hi)],
@@ -184,7 +211,7 @@ def halley_step(gamma: float) -> ca.Function:
 
 
 def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATIONS,
-                     settled: float | None = None, pade_start: float | None = None):
+                     settled: float | None = None, balance_start: float | None = None):
     """Adiabatic root ``delta``: ``iterations`` :func:`halley_step` calls from ``delta_iso/gamma`` in
     the bracket ``[-y1, y2]`` (CasADi SX) [R].
 
@@ -195,20 +222,21 @@ def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATI
     most ``settled`` leaves an error of order ``settled^3``/m^2; the tolerance with the early stop
     is proved like the full iteration's (tests/test_equilibrium.py).
 
-    With ``pade_start``, the iteration starts from :func:`_pade_offset_casadi` where that root has
-    ``|z1|, |z2| < pade_start`` (near the balance it is off by O(z^3) instead of O(z^2), so the
-    early stop comes a step sooner), else from ``delta_iso/gamma`` (the Padé root degrades where a
-    chamber is nearly emptied: alone it needs more steps on the envelope)."""
+    With ``balance_start``, the iteration starts from :func:`_halley_from_balance` where that start
+    is trusted and has ``|z1|, |z2| < balance_start`` (near the balance it is off by O(z^3) instead
+    of O(z^2), so the early stop comes a step sooner), else from ``delta_iso/gamma``."""
     step = halley_step(gamma)
+    iy1, iy2 = 1 / y1, 1 / y2
     start = _iso_offset_casadi(a, b, G, y1, y2) / float(gamma)
-    if pade_start is not None:
-        pade, ok = _pade_offset_casadi(a, b, G, y1, y2, float(gamma))
-        near = ca.logic_and(ok, ca.logic_and(ca.fabs(pade) < pade_start * y1, ca.fabs(pade) < pade_start * y2))
-        start = ca.if_else(near, pade, start)
-    out = step(ca.vertcat(start, -y1, y2, a, b, G, y1, y2))
+    if balance_start is not None:
+        near, trusted = _halley_from_balance(a, b, G, iy1, iy2, float(gamma))
+        use = ca.logic_and(trusted, ca.logic_and(ca.fabs(near) < balance_start * y1,
+                                                 ca.fabs(near) < balance_start * y2))
+        start = ca.if_else(use, near, start)
+    out = step(ca.vertcat(start, -y1, y2, a, b, G, iy1, iy2))
     if settled is None:
         for _ in range(iterations - 1):
-            out = step(ca.vertcat(out[0], out[1], out[2], a, b, G, y1, y2))
+            out = step(ca.vertcat(out[0], out[1], out[2], a, b, G, iy1, iy2))
         return out[0]
 
     def rest(previous, delta, lo, hi, remaining):
@@ -216,7 +244,7 @@ def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATI
         it by more than ``settled`` (nested: a later step is inside the branch of the one before)."""
         if remaining == 0:
             return delta
-        nxt = step(ca.vertcat(delta, lo, hi, a, b, G, y1, y2))
+        nxt = step(ca.vertcat(delta, lo, hi, a, b, G, iy1, iy2))
         return ca.if_else(ca.fabs(delta - previous) > settled,
                           rest(delta, nxt[0], nxt[1], nxt[2], remaining - 1), delta)
 
@@ -225,7 +253,7 @@ def adiabatic_offset(a, b, G, y1, y2, gamma, iterations: int = ADIABATIC_ITERATI
 
 def equilibrium_offset(x, P1, P2, G, cyl: Cylinder, process: str, gas: Gas,
                        iterations: int = ADIABATIC_ITERATIONS, settled: float | None = None,
-                       pade_start: float | None = None):
+                       balance_start: float | None = None):
     """``delta = x_ref - x`` where ``P1(x_ref) A1 - P2(x_ref) A2 = G`` along the process curves (CasADi).
 
     Arguments: ``x, P1, P2, G`` CasADi SX (m, Pa, Pa, N); ``cyl`` a :class:`Cylinder`, ``gas`` a
@@ -235,7 +263,7 @@ def equilibrium_offset(x, P1, P2, G, cyl: Cylinder, process: str, gas: Gas,
     (m), strictly inside ``(-y1, y2)`` with ``y1 = L1o + x``, ``y2 = L2o - x``. The isothermal root is
     closed form; the adiabatic one takes ``iterations`` Halley steps (the default is proved to
     :data:`ADIABATIC_TOLERANCE` m over :data:`ENVELOPE`), stopping early once a step moves it by
-    at most ``settled`` m when that is given, from the Padé start within ``pade_start``
+    at most ``settled`` m when that is given, from the balance's Halley step within ``balance_start``
     (:func:`adiabatic_offset`). Pressures after the move:
     ``P_i (1 + z_i)^-n`` (:func:`reference_pressures`).
     """
@@ -246,7 +274,7 @@ def equilibrium_offset(x, P1, P2, G, cyl: Cylinder, process: str, gas: Gas,
     if process == "isothermal":
         return _iso_offset_casadi(a, b, G, y1, y2)
     if process == "adiabatic":
-        return adiabatic_offset(a, b, G, y1, y2, float(gas.gamma), iterations, settled, pade_start)
+        return adiabatic_offset(a, b, G, y1, y2, float(gas.gamma), iterations, settled, balance_start)
     polytropic_index(process, gas)  # raises with the allowed names
     raise AssertionError
 

@@ -181,10 +181,10 @@ ROOT_ITERATIONS = 3
 # shipped scenarios' closed loop x_d mostly stops after one step and xbar after two (docs/performance.md).
 # tests/test_equilibrium.py::test_the_controller_root_stops_early_within_the_tolerance.
 ROOT_SETTLED = 1e-8
-# ... and they start from the root of the Padé-approximated balance where it has |z| < this
-# (derive/equilibrium.py::adiabatic_offset): on the closed loops |z| < 0.025 there and the first
-# step then settles both roots on 99 % of the steps; the proof above holds with it.
-ROOT_PADE_START = 0.25
+# ... and they start from one Halley step from the balance (delta = 0) where that step is nearly
+# Newton's and has |z| < this (derive/equilibrium.py::adiabatic_offset): on the closed loops the first
+# step then settles both roots (2.00 steps per call for the two); the proof above holds with it.
+ROOT_BALANCE_START = 0.25
 GAM_FLOOR = 1e-9  # kg/(m^3 s) per m^2 of opening: far below any real Gam (~1e2), only guards 0
 BIG = 1e30
 
@@ -248,7 +248,7 @@ class Design:
         """``delta = x_d - x`` where the actuator with its current masses gives ``Po Ap + F = G``."""
         return equilibrium.equilibrium_offset(x, P1, P2, G, self.cyl, self.process, self.gas,
                                               iterations=ROOT_ITERATIONS, settled=ROOT_SETTLED,
-                                              pade_start=ROOT_PADE_START)
+                                              balance_start=ROOT_BALANCE_START)
 
     def path_fluxes(self, P1, P2, T1, T2, opening_sign_positive):
         """``(Psi1, Psi2)`` of the paths the 5/3 valve connects, >= 0 for normal pressures.
@@ -389,9 +389,10 @@ def _safe_measurements(d: Design, m, ok):
 def _actuator_energy(d: Design, x, P1, P2):
     """``W_act`` and the port efforts ``Phi_i`` relative to the equilibrium ``xbar`` [THEORY §4.2]."""
     y1, y2 = d.L1o + x, d.L2o - x
+    iy1, iy2 = 1 / y1, 1 / y2  # once: every z_i and per-length term multiplies (the root shares them)
     a, b = P1 * d.A1, P2 * d.A2
     dbar = d.offset(x, P1, P2, d.Po * d.Ap)
-    z1, z2 = dbar / y1, -dbar / y2
+    z1, z2 = dbar * iy1, -dbar * iy2
     W = dbar * (a * d.g(z1) - b * d.g(z2))
     T1, T2 = d.temperature(P1), d.temperature(P2)
     Phi1 = d.R * T1 * z1 * d.H(z1)
@@ -468,15 +469,16 @@ def _step(d: Design, s_raw, m_raw, prm, direct_first: bool = True):
 
     # stage 2, divided by delta = x_d - x
     delta = d.offset(x, P1, P2, d.Po * d.Ap + Fad)
-    z1, z2 = delta / y1, -delta / y2
-    k_d = a * d.K(z1) / y1 + b * d.K(z2) / y2
+    iy1, iy2 = 1 / y1, 1 / y2
+    z1, z2 = delta * iy1, -delta * iy2
+    k_d = a * d.K(z1) * iy1 + b * d.K(z2) * iy2
     w_d = a * d.g(z1) - b * d.g(z2)
     W_e = delta * w_d
     H1, H2 = d.H(z1), d.H(z2)
     fp1, fp2 = d.path_fluxes(P1, P2, T1, T2, True)
     fm1, fm2 = d.path_fluxes(P1, P2, T1, T2, False)
-    gam_plus = fp1 * d.R * T1 * H1 / y1 + fp2 * d.R * T2 * H2 / y2
-    gam_minus = fm1 * d.R * T1 * H1 / y1 + fm2 * d.R * T2 * H2 / y2
+    gam_plus = fp1 * d.R * T1 * H1 * iy1 + fp2 * d.R * T2 * H2 * iy2
+    gam_minus = fm1 * d.R * T1 * H1 * iy1 + fm2 * d.R * T2 * H2 * iy2
     N = k_d * xv_dot + Fad_dot - prm["lam"] * w_d
     Gam = ca.fmax(ca.if_else(N >= 0, gam_plus, gam_minus), GAM_FLOOR)
     u_raw = N / Gam

@@ -12,7 +12,7 @@ copied; THEORY §6). What differs:
 
 **5/3 valve** (``valve.kind = "5/3"``): hpa.py's stage 2 and bound, with ``Ps_hat``.
 
-**Adiabatic root**: hpa.py's (``hpa.Design.offset``: 3 Halley steps from the Padé start, the later
+**Adiabatic root**: hpa.py's (``hpa.Design.offset``: 3 Halley steps from the balance start, the later
 ones only while the root still moves; proven over hpa.py's wider envelope, which holds this one).
 
 **Two 3/2 valves** (``valve.kind = "3/2 pair"``, ``u = (u1, u2)``, ``u_i > 0`` supply -> ``i``,

@@ -28,12 +28,12 @@ def test_generated_root_is_within_tolerance_on_the_envelope(model_name):
     assert outcome.passed, outcome
 
 
-def _offset_function(process, iterations, settled=None, pade_start=None):
+def _offset_function(process, iterations, settled=None, balance_start=None):
     model = load_model(ROOT / "models" / "hpa_adb.toml")
     cyl, gas = Cylinder.from_model(model), Gas.from_model(model)
     x, P1, P2, G = (ca.SX.sym(n) for n in ("x", "P1", "P2", "G"))
     delta = equilibrium_offset(x, P1, P2, G, cyl, process, gas, iterations=iterations, settled=settled,
-                               pade_start=pade_start)
+                               balance_start=balance_start)
     return ca.Function("delta", [x, P1, P2, G], [delta])
 
 
@@ -52,20 +52,20 @@ def test_the_iteration_count_is_needed_and_enough():
     assert np.max(_envelope_errors(ADIABATIC_ITERATIONS - 1)) > ADIABATIC_TOLERANCE
 
 
-def _controller_envelope_errors(iterations, n=200000, settled=None, pade_start=None):
+def _controller_envelope_errors(iterations, n=200000, settled=None, balance_start=None):
     """|x + delta - root| on random points of the controller's envelope (derive/hpa.py ROOT_ITERATIONS,
-    stopping early at ``settled``, from the Padé start within ``pade_start`` (default: the
-    controller's ROOT_PADE_START)): chambers 0.8-6.5 bar, the stroke and 5 % beyond either end,
+    stopping early at ``settled``, from the balance start within ``balance_start`` (default: the
+    controller's ROOT_BALANCE_START)): chambers 0.8-6.5 bar, the stroke and 5 % beyond either end,
     |Fad| <= 600 N."""
-    from derive.hpa import ROOT_PADE_START
+    from derive.hpa import ROOT_BALANCE_START
 
-    pade_start = ROOT_PADE_START if pade_start is None else pade_start
+    balance_start = ROOT_BALANCE_START if balance_start is None else balance_start
     ctx = ob.context("hpa_adb")
     rng = np.random.default_rng(17)
     x = rng.uniform(-0.05, 1.05, n) * ctx.stroke
     P1, P2 = rng.uniform(0.8e5, 6.5e5, n), rng.uniform(0.8e5, 6.5e5, n)
     G = ctx.Po * ctx.Ap + rng.uniform(-600.0, 600.0, n)
-    delta = np.asarray(_offset_function("adiabatic", iterations, settled, pade_start).map(n)(x, P1, P2, G)).ravel()
+    delta = np.asarray(_offset_function("adiabatic", iterations, settled, balance_start).map(n)(x, P1, P2, G)).ravel()
     return np.abs(x + delta - ob.force_balance_root(ctx, x, P1, P2, G))
 
 
@@ -87,16 +87,42 @@ def test_the_controller_root_stops_early_within_the_tolerance():
     assert np.max(_controller_envelope_errors(ROOT_ITERATIONS, settled=100 * ROOT_SETTLED)) > ADIABATIC_TOLERANCE
 
 
-def test_the_controller_root_needs_its_iso_start_far_from_the_balance():
-    """derive/hpa.py ROOT_PADE_START: the Padé start is used only near the balance. Used everywhere
-    (a bound of 1e9) the three steps miss the tolerance on the controller's envelope, with it
-    within four times the controller's bound they keep it."""
-    from derive.hpa import ROOT_ITERATIONS, ROOT_PADE_START, ROOT_SETTLED
+def test_the_controller_root_trusts_the_balance_start_only_where_it_is_nearly_newtons(monkeypatch):
+    """derive/equilibrium.py::_halley_from_balance: the start is one Halley step from the balance,
+    trusted only where ``|t| < 1/2``. With that test it may be used at any distance (a bound of 1e9
+    instead of the controller's ROOT_BALANCE_START) and the three steps keep the tolerance on the
+    controller's envelope; without it, where the curvature shrinks the step far below the root, the
+    next step barely moves, the early stop ends the iteration, and the root is centimetres off."""
+    from derive import equilibrium
+    from derive.hpa import ROOT_ITERATIONS, ROOT_SETTLED
 
     assert np.max(_controller_envelope_errors(ROOT_ITERATIONS, settled=ROOT_SETTLED,
-                                              pade_start=4 * ROOT_PADE_START)) <= ADIABATIC_TOLERANCE
-    assert np.max(_controller_envelope_errors(ROOT_ITERATIONS, settled=ROOT_SETTLED,
-                                              pade_start=1e9)) > ADIABATIC_TOLERANCE
+                                              balance_start=1e9)) <= ADIABATIC_TOLERANCE
+    halley = equilibrium._halley_from_balance
+    monkeypatch.setattr(equilibrium, "_halley_from_balance", lambda *args: (halley(*args)[0], ca.SX(1)))
+    assert np.max(_controller_envelope_errors(ROOT_ITERATIONS, settled=ROOT_SETTLED)) > 1e-3
+
+
+def test_the_power_series_of_the_root_step_is_accurate_inside_its_radius():
+    """derive/equilibrium.py POWER_SERIES_*: near the balance the Halley step takes
+    ``(1 + z)^gamma`` from its binomial series (Estrin's order). The coefficients are the exact
+    binomials rounded once, the first omitted term is a hundredth of an ulp at the radius, and in double the
+    series is within 2 ulp of the exact power on the whole disc it is used on."""
+    from derive.equilibrium import POWER_SERIES_RADIUS, POWER_SERIES_TERMS, binomial_coefficients
+    from derive.polynomial import estrin
+
+    gamma = sp.Rational(7, 5)
+    c = binomial_coefficients(1.4)
+    assert c == [float(sp.binomial(gamma, k)) for k in range(POWER_SERIES_TERMS)]
+    assert abs(float(sp.binomial(gamma, POWER_SERIES_TERMS))) * POWER_SERIES_RADIUS ** POWER_SERIES_TERMS \
+        < np.finfo(float).eps / 100
+    mpmath.mp.dps = 40
+    worst = 0.0
+    for z in np.linspace(-POWER_SERIES_RADIUS, POWER_SERIES_RADIUS, 4001)[1:-1]:
+        exact = mpmath.power(1 + mpmath.mpf(float(z)), mpmath.mpf(7) / 5)
+        worst = max(worst, float(abs((estrin(c, float(z)) - exact) / exact)))
+    assert worst <= 2 * np.finfo(float).eps
+
 
 
 def test_adiabatic_halley_is_finite_with_finite_gradient_at_the_stroke_ends():

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
+ * generator hash: bc2da8ddb063aa6cd82944598624b41f2128e5eda9e8f2f40e546290d20d0350
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -15,13 +15,13 @@
  *   chamber_port_effort               6
  *   chamber_exergy                   91
  *   chamber_flow_exergy              41
- *   actuator_energy                 481
- *   force_error_energy              484
+ *   actuator_energy                 768
+ *   force_error_energy              771
  *   actuator_exergy                 207
- *   port_gains                      934
- *   energy_rates                    817
- *   controller_init                 423
- *   controller_step                2213
+ *   port_gains                     1506
+ *   energy_rates                   1389
+ *   controller_init                 602
+ *   controller_step                2562
  *   design_flows                    289
  */
 /* ========================================================================================== */
@@ -164,7 +164,7 @@ int hpa_adb_chamber_flow_exergy(const double *in, double *out);
 /* hpa_adb_actuator_energy: stored work of both chambers against their equilibrium (bracketed Halley root). [S 3.85, 3.90-3.93]; root and W [R] tests/test_equilibrium.py, tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa)
  *   out: W (J), xbar (m), Pbar1 (Pa), Pbar2 (Pa)
- *   operations: 481 (add 125, mul 173, div 45, sqrt 1, transcendental 30, compare 67, select 40) */
+ *   operations: 768 (add 230, mul 323, div 22, sqrt 1, transcendental 30, compare 102, select 60) */
 #define HPA_ADB_ACTUATOR_ENERGY_N_IN 3
 #define HPA_ADB_ACTUATOR_ENERGY_N_OUT 4
 #define HPA_ADB_ACTUATOR_ENERGY_N_WORK 31  /* scalar temporaries on the stack */
@@ -180,7 +180,7 @@ int hpa_adb_actuator_energy(const double *in, double *out);
 /* hpa_adb_force_error_energy: force-error energy W_e and virtual position x_d (bracketed Halley root). [R] THEORY 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N)
  *   out: We (J), xd (m), P1d (Pa), P2d (Pa)
- *   operations: 484 (add 126, mul 175, div 45, sqrt 1, transcendental 30, compare 67, select 40) */
+ *   operations: 771 (add 231, mul 325, div 22, sqrt 1, transcendental 30, compare 102, select 60) */
 #define HPA_ADB_FORCE_ERROR_ENERGY_N_IN 4
 #define HPA_ADB_FORCE_ERROR_ENERGY_N_OUT 4
 #define HPA_ADB_FORCE_ERROR_ENERGY_N_WORK 31  /* scalar temporaries on the stack */
@@ -213,10 +213,10 @@ int hpa_adb_actuator_exergy(const double *in, double *out);
 /* hpa_adb_port_gains: air power per unit valve opening into W_act (gamma1) and W_e (gamma3), 5/3 valve. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N), u (m^2)
  *   out: gamma1 (W/m^2), gamma3 (W/m^2)
- *   operations: 934 (add 226, mul 294, div 104, sqrt 4, transcendental 56, compare 154, select 96) */
+ *   operations: 1506 (add 436, mul 594, div 56, sqrt 4, transcendental 56, compare 224, select 136) */
 #define HPA_ADB_PORT_GAINS_N_IN 5
 #define HPA_ADB_PORT_GAINS_N_OUT 2
-#define HPA_ADB_PORT_GAINS_N_WORK 44  /* scalar temporaries on the stack */
+#define HPA_ADB_PORT_GAINS_N_WORK 46  /* scalar temporaries on the stack */
 #define HPA_ADB_PORT_GAINS_IN_X 0
 #define HPA_ADB_PORT_GAINS_IN_P1 1
 #define HPA_ADB_PORT_GAINS_IN_P2 2
@@ -229,10 +229,10 @@ int hpa_adb_port_gains(const double *in, double *out);
 /* hpa_adb_energy_rates: rates of W_act and W_e from the chamber inflows and the piston velocity. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), xdot (m/s), P1 (Pa), P2 (Pa), Fad (N), Fad_dot (N/s), mdot1 (kg/s), mdot2 (kg/s)
  *   out: W_dot (W), We_dot (W)
- *   operations: 817 (add 204, mul 287, div 90, sqrt 2, transcendental 52, compare 118, select 64) */
+ *   operations: 1389 (add 414, mul 587, div 42, sqrt 2, transcendental 52, compare 188, select 104) */
 #define HPA_ADB_ENERGY_RATES_N_IN 8
 #define HPA_ADB_ENERGY_RATES_N_OUT 2
-#define HPA_ADB_ENERGY_RATES_N_WORK 30  /* scalar temporaries on the stack */
+#define HPA_ADB_ENERGY_RATES_N_WORK 32  /* scalar temporaries on the stack */
 #define HPA_ADB_ENERGY_RATES_IN_X 0
 #define HPA_ADB_ENERGY_RATES_IN_XDOT 1
 #define HPA_ADB_ENERGY_RATES_IN_P1 2
@@ -248,7 +248,7 @@ int hpa_adb_energy_rates(const double *in, double *out);
 /* hpa_adb_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
  *   in:  meas[5] (mixed), params[16] (mixed)
  *   out: state[11] (mixed)
- *   operations: 423 (add 108, mul 133, div 35, sqrt 2, transcendental 18, compare 80, select 47) */
+ *   operations: 602 (add 172, mul 229, div 23, sqrt 1, transcendental 18, compare 102, select 57) */
 #define HPA_ADB_CONTROLLER_INIT_N_IN 21
 #define HPA_ADB_CONTROLLER_INIT_N_OUT 11
 #define HPA_ADB_CONTROLLER_INIT_N_WORK 32  /* scalar temporaries on the stack */
@@ -292,10 +292,10 @@ int hpa_adb_controller_init(const double *in, double *out);
 /* hpa_adb_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2213 (add 629, mul 586, div 120, sqrt 10, transcendental 45, compare 461, select 362) */
+ *   operations: 2562 (add 755, mul 777, div 90, sqrt 8, transcendental 45, compare 505, select 382) */
 #define HPA_ADB_CONTROLLER_STEP_N_IN 32
 #define HPA_ADB_CONTROLLER_STEP_N_OUT 35
-#define HPA_ADB_CONTROLLER_STEP_N_WORK 156  /* scalar temporaries on the stack */
+#define HPA_ADB_CONTROLLER_STEP_N_WORK 160  /* scalar temporaries on the stack */
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     abfb67ebcc74dfe04f90366c45b3ec53f100de06fc7c30244c1dd63987b78588
- * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
+ * generator hash: bc2da8ddb063aa6cd82944598624b41f2128e5eda9e8f2f40e546290d20d0350
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -15,13 +15,13 @@
  *   chamber_port_effort               6
  *   chamber_exergy                   91
  *   chamber_flow_exergy              41
- *   actuator_energy                 481
- *   force_error_energy              484
+ *   actuator_energy                 768
+ *   force_error_energy              771
  *   actuator_exergy                 207
- *   port_gains                      934
- *   energy_rates                    817
- *   controller_init                 423
- *   controller_step                2148
+ *   port_gains                     1506
+ *   energy_rates                   1389
+ *   controller_init                 602
+ *   controller_step                2497
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_IM_ADB_H
@@ -161,7 +161,7 @@ int hpa_im_adb_chamber_flow_exergy(const double *in, double *out);
 /* hpa_im_adb_actuator_energy: stored work of both chambers against their equilibrium (bracketed Halley root). [S 3.85, 3.90-3.93]; root and W [R] tests/test_equilibrium.py, tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa)
  *   out: W (J), xbar (m), Pbar1 (Pa), Pbar2 (Pa)
- *   operations: 481 (add 125, mul 173, div 45, sqrt 1, transcendental 30, compare 67, select 40) */
+ *   operations: 768 (add 230, mul 323, div 22, sqrt 1, transcendental 30, compare 102, select 60) */
 #define HPA_IM_ADB_ACTUATOR_ENERGY_N_IN 3
 #define HPA_IM_ADB_ACTUATOR_ENERGY_N_OUT 4
 #define HPA_IM_ADB_ACTUATOR_ENERGY_N_WORK 31  /* scalar temporaries on the stack */
@@ -177,7 +177,7 @@ int hpa_im_adb_actuator_energy(const double *in, double *out);
 /* hpa_im_adb_force_error_energy: force-error energy W_e and virtual position x_d (bracketed Halley root). [R] THEORY 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N)
  *   out: We (J), xd (m), P1d (Pa), P2d (Pa)
- *   operations: 484 (add 126, mul 175, div 45, sqrt 1, transcendental 30, compare 67, select 40) */
+ *   operations: 771 (add 231, mul 325, div 22, sqrt 1, transcendental 30, compare 102, select 60) */
 #define HPA_IM_ADB_FORCE_ERROR_ENERGY_N_IN 4
 #define HPA_IM_ADB_FORCE_ERROR_ENERGY_N_OUT 4
 #define HPA_IM_ADB_FORCE_ERROR_ENERGY_N_WORK 31  /* scalar temporaries on the stack */
@@ -210,10 +210,10 @@ int hpa_im_adb_actuator_exergy(const double *in, double *out);
 /* hpa_im_adb_port_gains: air power per unit valve opening into W_act (gamma1) and W_e (gamma3), 5/3 valve. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N), u (m^2)
  *   out: gamma1 (W/m^2), gamma3 (W/m^2)
- *   operations: 934 (add 226, mul 294, div 104, sqrt 4, transcendental 56, compare 154, select 96) */
+ *   operations: 1506 (add 436, mul 594, div 56, sqrt 4, transcendental 56, compare 224, select 136) */
 #define HPA_IM_ADB_PORT_GAINS_N_IN 5
 #define HPA_IM_ADB_PORT_GAINS_N_OUT 2
-#define HPA_IM_ADB_PORT_GAINS_N_WORK 44  /* scalar temporaries on the stack */
+#define HPA_IM_ADB_PORT_GAINS_N_WORK 46  /* scalar temporaries on the stack */
 #define HPA_IM_ADB_PORT_GAINS_IN_X 0
 #define HPA_IM_ADB_PORT_GAINS_IN_P1 1
 #define HPA_IM_ADB_PORT_GAINS_IN_P2 2
@@ -226,10 +226,10 @@ int hpa_im_adb_port_gains(const double *in, double *out);
 /* hpa_im_adb_energy_rates: rates of W_act and W_e from the chamber inflows and the piston velocity. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), xdot (m/s), P1 (Pa), P2 (Pa), Fad (N), Fad_dot (N/s), mdot1 (kg/s), mdot2 (kg/s)
  *   out: W_dot (W), We_dot (W)
- *   operations: 817 (add 204, mul 287, div 90, sqrt 2, transcendental 52, compare 118, select 64) */
+ *   operations: 1389 (add 414, mul 587, div 42, sqrt 2, transcendental 52, compare 188, select 104) */
 #define HPA_IM_ADB_ENERGY_RATES_N_IN 8
 #define HPA_IM_ADB_ENERGY_RATES_N_OUT 2
-#define HPA_IM_ADB_ENERGY_RATES_N_WORK 30  /* scalar temporaries on the stack */
+#define HPA_IM_ADB_ENERGY_RATES_N_WORK 32  /* scalar temporaries on the stack */
 #define HPA_IM_ADB_ENERGY_RATES_IN_X 0
 #define HPA_IM_ADB_ENERGY_RATES_IN_XDOT 1
 #define HPA_IM_ADB_ENERGY_RATES_IN_P1 2
@@ -245,7 +245,7 @@ int hpa_im_adb_energy_rates(const double *in, double *out);
 /* hpa_im_adb_controller_init: initial controller state from the first measurement. [R] THEORY §6.3, §9; tests/test_metering.py
  *   in:  meas[6] (mixed), params[22] (mixed)
  *   out: state[14] (mixed)
- *   operations: 423 (add 108, mul 133, div 35, sqrt 2, transcendental 18, compare 80, select 47) */
+ *   operations: 602 (add 172, mul 229, div 23, sqrt 1, transcendental 18, compare 102, select 57) */
 #define HPA_IM_ADB_CONTROLLER_INIT_N_IN 28
 #define HPA_IM_ADB_CONTROLLER_INIT_N_OUT 14
 #define HPA_IM_ADB_CONTROLLER_INIT_N_WORK 33  /* scalar temporaries on the stack */
@@ -299,10 +299,10 @@ int hpa_im_adb_controller_init(const double *in, double *out);
 /* hpa_im_adb_controller_step: one fixed-step update of the passive amplifier on two 3/2 valves, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[14] (mixed), meas[6] (mixed), params[22] (mixed)
  *   out: u[2] (m^2), next_state[14] (mixed), diag[27] (mixed), command[2] (m^2)
- *   operations: 2148 (add 625, mul 563, div 108, sqrt 10, transcendental 45, compare 441, select 356) */
+ *   operations: 2497 (add 751, mul 754, div 78, sqrt 8, transcendental 45, compare 485, select 376) */
 #define HPA_IM_ADB_CONTROLLER_STEP_N_IN 42
 #define HPA_IM_ADB_CONTROLLER_STEP_N_OUT 45
-#define HPA_IM_ADB_CONTROLLER_STEP_N_WORK 175  /* scalar temporaries on the stack */
+#define HPA_IM_ADB_CONTROLLER_STEP_N_WORK 179  /* scalar temporaries on the stack */
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE 0
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE_XV 0
 #define HPA_IM_ADB_CONTROLLER_STEP_IN_STATE_XV_DOT 1

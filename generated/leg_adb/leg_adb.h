@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     502c037c663d9507f6a314d638968e011919fe2733a5cc57e0ea0dbce81cf180
- * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
+ * generator hash: bc2da8ddb063aa6cd82944598624b41f2128e5eda9e8f2f40e546290d20d0350
  * Arithmetic operations per function:
  *   valve_flow_hip                   40
  *   valve_flows_hip                 134
@@ -15,11 +15,11 @@
  *   chamber_port_effort_hip           6
  *   chamber_exergy_hip               91
  *   chamber_flow_exergy_hip          41
- *   actuator_energy_hip             481
- *   force_error_energy_hip          484
+ *   actuator_energy_hip             768
+ *   force_error_energy_hip          771
  *   actuator_exergy_hip             207
- *   port_gains_hip                  934
- *   energy_rates_hip                817
+ *   port_gains_hip                 1506
+ *   energy_rates_hip               1389
  *   valve_flow_thigh                 40
  *   valve_flows_thigh               134
  *   valve_command_thigh               0
@@ -30,13 +30,13 @@
  *   chamber_port_effort_thigh         6
  *   chamber_exergy_thigh             91
  *   chamber_flow_exergy_thigh        41
- *   actuator_energy_thigh           484
- *   force_error_energy_thigh        487
+ *   actuator_energy_thigh           771
+ *   force_error_energy_thigh        774
  *   actuator_exergy_thigh           210
- *   port_gains_thigh                934
- *   energy_rates_thigh              818
- *   controller_init                1369
- *   controller_step                7830
+ *   port_gains_thigh               1506
+ *   energy_rates_thigh             1390
+ *   controller_init                1906
+ *   controller_step                8881
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_LEG_ADB_H
@@ -178,7 +178,7 @@ int leg_adb_chamber_flow_exergy_hip(const double *in, double *out);
 /* leg_adb_actuator_energy_hip: stored work of both chambers against their equilibrium (bracketed Halley root). [S 3.85, 3.90-3.93]; root and W [R] tests/test_equilibrium.py, tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa)
  *   out: W (J), xbar (m), Pbar1 (Pa), Pbar2 (Pa)
- *   operations: 481 (add 125, mul 173, div 45, sqrt 1, transcendental 30, compare 67, select 40) */
+ *   operations: 768 (add 230, mul 323, div 22, sqrt 1, transcendental 30, compare 102, select 60) */
 #define LEG_ADB_ACTUATOR_ENERGY_HIP_N_IN 3
 #define LEG_ADB_ACTUATOR_ENERGY_HIP_N_OUT 4
 #define LEG_ADB_ACTUATOR_ENERGY_HIP_N_WORK 31  /* scalar temporaries on the stack */
@@ -194,7 +194,7 @@ int leg_adb_actuator_energy_hip(const double *in, double *out);
 /* leg_adb_force_error_energy_hip: force-error energy W_e and virtual position x_d (bracketed Halley root). [R] THEORY 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N)
  *   out: We (J), xd (m), P1d (Pa), P2d (Pa)
- *   operations: 484 (add 126, mul 175, div 45, sqrt 1, transcendental 30, compare 67, select 40) */
+ *   operations: 771 (add 231, mul 325, div 22, sqrt 1, transcendental 30, compare 102, select 60) */
 #define LEG_ADB_FORCE_ERROR_ENERGY_HIP_N_IN 4
 #define LEG_ADB_FORCE_ERROR_ENERGY_HIP_N_OUT 4
 #define LEG_ADB_FORCE_ERROR_ENERGY_HIP_N_WORK 31  /* scalar temporaries on the stack */
@@ -227,10 +227,10 @@ int leg_adb_actuator_exergy_hip(const double *in, double *out);
 /* leg_adb_port_gains_hip: air power per unit valve opening into W_act (gamma1) and W_e (gamma3), 5/3 valve. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N), u (m^2)
  *   out: gamma1 (W/m^2), gamma3 (W/m^2)
- *   operations: 934 (add 226, mul 294, div 104, sqrt 4, transcendental 56, compare 154, select 96) */
+ *   operations: 1506 (add 436, mul 594, div 56, sqrt 4, transcendental 56, compare 224, select 136) */
 #define LEG_ADB_PORT_GAINS_HIP_N_IN 5
 #define LEG_ADB_PORT_GAINS_HIP_N_OUT 2
-#define LEG_ADB_PORT_GAINS_HIP_N_WORK 44  /* scalar temporaries on the stack */
+#define LEG_ADB_PORT_GAINS_HIP_N_WORK 46  /* scalar temporaries on the stack */
 #define LEG_ADB_PORT_GAINS_HIP_IN_X 0
 #define LEG_ADB_PORT_GAINS_HIP_IN_P1 1
 #define LEG_ADB_PORT_GAINS_HIP_IN_P2 2
@@ -243,10 +243,10 @@ int leg_adb_port_gains_hip(const double *in, double *out);
 /* leg_adb_energy_rates_hip: rates of W_act and W_e from the chamber inflows and the piston velocity. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), xdot (m/s), P1 (Pa), P2 (Pa), Fad (N), Fad_dot (N/s), mdot1 (kg/s), mdot2 (kg/s)
  *   out: W_dot (W), We_dot (W)
- *   operations: 817 (add 204, mul 287, div 90, sqrt 2, transcendental 52, compare 118, select 64) */
+ *   operations: 1389 (add 414, mul 587, div 42, sqrt 2, transcendental 52, compare 188, select 104) */
 #define LEG_ADB_ENERGY_RATES_HIP_N_IN 8
 #define LEG_ADB_ENERGY_RATES_HIP_N_OUT 2
-#define LEG_ADB_ENERGY_RATES_HIP_N_WORK 30  /* scalar temporaries on the stack */
+#define LEG_ADB_ENERGY_RATES_HIP_N_WORK 32  /* scalar temporaries on the stack */
 #define LEG_ADB_ENERGY_RATES_HIP_IN_X 0
 #define LEG_ADB_ENERGY_RATES_HIP_IN_XDOT 1
 #define LEG_ADB_ENERGY_RATES_HIP_IN_P1 2
@@ -389,7 +389,7 @@ int leg_adb_chamber_flow_exergy_thigh(const double *in, double *out);
 /* leg_adb_actuator_energy_thigh: stored work of both chambers against their equilibrium (bracketed Halley root). [S 3.85, 3.90-3.93]; root and W [R] tests/test_equilibrium.py, tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa)
  *   out: W (J), xbar (m), Pbar1 (Pa), Pbar2 (Pa)
- *   operations: 484 (add 125, mul 175, div 46, sqrt 1, transcendental 30, compare 67, select 40) */
+ *   operations: 771 (add 230, mul 325, div 23, sqrt 1, transcendental 30, compare 102, select 60) */
 #define LEG_ADB_ACTUATOR_ENERGY_THIGH_N_IN 3
 #define LEG_ADB_ACTUATOR_ENERGY_THIGH_N_OUT 4
 #define LEG_ADB_ACTUATOR_ENERGY_THIGH_N_WORK 30  /* scalar temporaries on the stack */
@@ -405,7 +405,7 @@ int leg_adb_actuator_energy_thigh(const double *in, double *out);
 /* leg_adb_force_error_energy_thigh: force-error energy W_e and virtual position x_d (bracketed Halley root). [R] THEORY 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N)
  *   out: We (J), xd (m), P1d (Pa), P2d (Pa)
- *   operations: 487 (add 126, mul 177, div 46, sqrt 1, transcendental 30, compare 67, select 40) */
+ *   operations: 774 (add 231, mul 327, div 23, sqrt 1, transcendental 30, compare 102, select 60) */
 #define LEG_ADB_FORCE_ERROR_ENERGY_THIGH_N_IN 4
 #define LEG_ADB_FORCE_ERROR_ENERGY_THIGH_N_OUT 4
 #define LEG_ADB_FORCE_ERROR_ENERGY_THIGH_N_WORK 30  /* scalar temporaries on the stack */
@@ -438,10 +438,10 @@ int leg_adb_actuator_exergy_thigh(const double *in, double *out);
 /* leg_adb_port_gains_thigh: air power per unit valve opening into W_act (gamma1) and W_e (gamma3), 5/3 valve. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N), u (m^2)
  *   out: gamma1 (W/m^2), gamma3 (W/m^2)
- *   operations: 934 (add 226, mul 294, div 104, sqrt 4, transcendental 56, compare 154, select 96) */
+ *   operations: 1506 (add 436, mul 594, div 56, sqrt 4, transcendental 56, compare 224, select 136) */
 #define LEG_ADB_PORT_GAINS_THIGH_N_IN 5
 #define LEG_ADB_PORT_GAINS_THIGH_N_OUT 2
-#define LEG_ADB_PORT_GAINS_THIGH_N_WORK 44  /* scalar temporaries on the stack */
+#define LEG_ADB_PORT_GAINS_THIGH_N_WORK 46  /* scalar temporaries on the stack */
 #define LEG_ADB_PORT_GAINS_THIGH_IN_X 0
 #define LEG_ADB_PORT_GAINS_THIGH_IN_P1 1
 #define LEG_ADB_PORT_GAINS_THIGH_IN_P2 2
@@ -454,10 +454,10 @@ int leg_adb_port_gains_thigh(const double *in, double *out);
 /* leg_adb_energy_rates_thigh: rates of W_act and W_e from the chamber inflows and the piston velocity. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), xdot (m/s), P1 (Pa), P2 (Pa), Fad (N), Fad_dot (N/s), mdot1 (kg/s), mdot2 (kg/s)
  *   out: W_dot (W), We_dot (W)
- *   operations: 818 (add 204, mul 287, div 91, sqrt 2, transcendental 52, compare 118, select 64) */
+ *   operations: 1390 (add 414, mul 587, div 43, sqrt 2, transcendental 52, compare 188, select 104) */
 #define LEG_ADB_ENERGY_RATES_THIGH_N_IN 8
 #define LEG_ADB_ENERGY_RATES_THIGH_N_OUT 2
-#define LEG_ADB_ENERGY_RATES_THIGH_N_WORK 31  /* scalar temporaries on the stack */
+#define LEG_ADB_ENERGY_RATES_THIGH_N_WORK 33  /* scalar temporaries on the stack */
 #define LEG_ADB_ENERGY_RATES_THIGH_IN_X 0
 #define LEG_ADB_ENERGY_RATES_THIGH_IN_XDOT 1
 #define LEG_ADB_ENERGY_RATES_THIGH_IN_P1 2
@@ -473,10 +473,10 @@ int leg_adb_energy_rates_thigh(const double *in, double *out);
 /* leg_adb_controller_init: initial leg controller state from the first measurement. [R] THEORY §8; tests/test_leg.py
  *   in:  meas[21] (mixed), params[40] (mixed)
  *   out: state[45] (mixed)
- *   operations: 1369 (add 351, mul 410, div 105, sqrt 12, transcendental 63, compare 277, select 151) */
+ *   operations: 1906 (add 543, mul 698, div 69, sqrt 9, transcendental 63, compare 343, select 181) */
 #define LEG_ADB_CONTROLLER_INIT_N_IN 61
 #define LEG_ADB_CONTROLLER_INIT_N_OUT 45
-#define LEG_ADB_CONTROLLER_INIT_N_WORK 76  /* scalar temporaries on the stack */
+#define LEG_ADB_CONTROLLER_INIT_N_WORK 71  /* scalar temporaries on the stack */
 #define LEG_ADB_CONTROLLER_INIT_IN_MEAS 0
 #define LEG_ADB_CONTROLLER_INIT_IN_MEAS_Q1 0
 #define LEG_ADB_CONTROLLER_INIT_IN_MEAS_Q2 1
@@ -591,10 +591,10 @@ int leg_adb_controller_init(const double *in, double *out);
 /* leg_adb_controller_step: one fixed-step update of the passive crawler-leg controller. [R] THEORY §8, §6.2-6.3, §7; tests/test_leg.py
  *   in:  state[45] (mixed), meas[21] (mixed), params[40] (mixed)
  *   out: u[6] (mixed), next_state[45] (mixed), diag[55] (mixed), command[6] (mixed)
- *   operations: 7830 (add 2285, mul 2077, div 423, sqrt 46, transcendental 201, compare 1641, select 1157) */
+ *   operations: 8881 (add 2655, mul 2650, div 345, sqrt 40, transcendental 201, compare 1773, select 1217) */
 #define LEG_ADB_CONTROLLER_STEP_N_IN 106
 #define LEG_ADB_CONTROLLER_STEP_N_OUT 112
-#define LEG_ADB_CONTROLLER_STEP_N_WORK 358  /* scalar temporaries on the stack */
+#define LEG_ADB_CONTROLLER_STEP_N_WORK 361  /* scalar temporaries on the stack */
 #define LEG_ADB_CONTROLLER_STEP_IN_STATE 0
 #define LEG_ADB_CONTROLLER_STEP_IN_STATE_QV1 0
 #define LEG_ADB_CONTROLLER_STEP_IN_STATE_QV2 1

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: b178f7a54da82d0855d23c732962bb0a01e05575e8fa70629bfffd2d60496bb1
+ * generator hash: bc2da8ddb063aa6cd82944598624b41f2128e5eda9e8f2f40e546290d20d0350
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -15,13 +15,13 @@
  *   chamber_port_effort               6
  *   chamber_exergy                   91
  *   chamber_flow_exergy              41
- *   actuator_energy                 481
- *   force_error_energy              484
+ *   actuator_energy                 768
+ *   force_error_energy              771
  *   actuator_exergy                 207
- *   port_gains                      934
- *   energy_rates                    817
- *   controller_init                1067
- *   controller_step                4550
+ *   port_gains                     1506
+ *   energy_rates                   1389
+ *   controller_init                1421
+ *   controller_step                5252
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ADB_F32_H
@@ -163,7 +163,7 @@ int tele_adb_f32_chamber_flow_exergy(const float *in, float *out);
 /* tele_adb_f32_actuator_energy: stored work of both chambers against their equilibrium (bracketed Halley root). [S 3.85, 3.90-3.93]; root and W [R] tests/test_equilibrium.py, tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa)
  *   out: W (J), xbar (m), Pbar1 (Pa), Pbar2 (Pa)
- *   operations: 481 (add 125, mul 173, div 45, sqrt 1, transcendental 30, compare 67, select 40) */
+ *   operations: 768 (add 230, mul 323, div 22, sqrt 1, transcendental 30, compare 102, select 60) */
 #define TELE_ADB_F32_ACTUATOR_ENERGY_N_IN 3
 #define TELE_ADB_F32_ACTUATOR_ENERGY_N_OUT 4
 #define TELE_ADB_F32_ACTUATOR_ENERGY_N_WORK 31  /* scalar temporaries on the stack */
@@ -179,7 +179,7 @@ int tele_adb_f32_actuator_energy(const float *in, float *out);
 /* tele_adb_f32_force_error_energy: force-error energy W_e and virtual position x_d (bracketed Halley root). [R] THEORY 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N)
  *   out: We (J), xd (m), P1d (Pa), P2d (Pa)
- *   operations: 484 (add 126, mul 175, div 45, sqrt 1, transcendental 30, compare 67, select 40) */
+ *   operations: 771 (add 231, mul 325, div 22, sqrt 1, transcendental 30, compare 102, select 60) */
 #define TELE_ADB_F32_FORCE_ERROR_ENERGY_N_IN 4
 #define TELE_ADB_F32_FORCE_ERROR_ENERGY_N_OUT 4
 #define TELE_ADB_F32_FORCE_ERROR_ENERGY_N_WORK 31  /* scalar temporaries on the stack */
@@ -212,10 +212,10 @@ int tele_adb_f32_actuator_exergy(const float *in, float *out);
 /* tele_adb_f32_port_gains: air power per unit valve opening into W_act (gamma1) and W_e (gamma3), 5/3 valve. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), P1 (Pa), P2 (Pa), Fad (N), u (m^2)
  *   out: gamma1 (W/m^2), gamma3 (W/m^2)
- *   operations: 934 (add 226, mul 294, div 104, sqrt 4, transcendental 56, compare 154, select 96) */
+ *   operations: 1506 (add 436, mul 594, div 56, sqrt 4, transcendental 56, compare 224, select 136) */
 #define TELE_ADB_F32_PORT_GAINS_N_IN 5
 #define TELE_ADB_F32_PORT_GAINS_N_OUT 2
-#define TELE_ADB_F32_PORT_GAINS_N_WORK 44  /* scalar temporaries on the stack */
+#define TELE_ADB_F32_PORT_GAINS_N_WORK 46  /* scalar temporaries on the stack */
 #define TELE_ADB_F32_PORT_GAINS_IN_X 0
 #define TELE_ADB_F32_PORT_GAINS_IN_P1 1
 #define TELE_ADB_F32_PORT_GAINS_IN_P2 2
@@ -228,10 +228,10 @@ int tele_adb_f32_port_gains(const float *in, float *out);
 /* tele_adb_f32_energy_rates: rates of W_act and W_e from the chamber inflows and the piston velocity. [R] THEORY 4.2, 5; tests/test_energy_two_chamber.py
  *   in:  x (m), xdot (m/s), P1 (Pa), P2 (Pa), Fad (N), Fad_dot (N/s), mdot1 (kg/s), mdot2 (kg/s)
  *   out: W_dot (W), We_dot (W)
- *   operations: 817 (add 204, mul 287, div 90, sqrt 2, transcendental 52, compare 118, select 64) */
+ *   operations: 1389 (add 414, mul 587, div 42, sqrt 2, transcendental 52, compare 188, select 104) */
 #define TELE_ADB_F32_ENERGY_RATES_N_IN 8
 #define TELE_ADB_F32_ENERGY_RATES_N_OUT 2
-#define TELE_ADB_F32_ENERGY_RATES_N_WORK 30  /* scalar temporaries on the stack */
+#define TELE_ADB_F32_ENERGY_RATES_N_WORK 32  /* scalar temporaries on the stack */
 #define TELE_ADB_F32_ENERGY_RATES_IN_X 0
 #define TELE_ADB_F32_ENERGY_RATES_IN_XDOT 1
 #define TELE_ADB_F32_ENERGY_RATES_IN_P1 2
@@ -247,7 +247,7 @@ int tele_adb_f32_energy_rates(const float *in, float *out);
 /* tele_adb_f32_controller_init: initial teleoperator state from the first measurement. [R] THEORY §7; tests/test_teleoperator.py
  *   in:  meas[9] (mixed), params[21] (mixed)
  *   out: state[18] (mixed)
- *   operations: 1067 (add 280, mul 350, div 74, sqrt 4, transcendental 52, compare 192, select 115) */
+ *   operations: 1421 (add 402, mul 544, div 50, sqrt 2, transcendental 52, compare 236, select 135) */
 #define TELE_ADB_F32_CONTROLLER_INIT_N_IN 30
 #define TELE_ADB_F32_CONTROLLER_INIT_N_OUT 18
 #define TELE_ADB_F32_CONTROLLER_INIT_N_WORK 18  /* scalar temporaries on the stack */
@@ -307,7 +307,7 @@ int tele_adb_f32_controller_init(const float *in, float *out);
 /* tele_adb_f32_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 4550 (add 1262, mul 1180, div 237, sqrt 20, transcendental 115, compare 1033, select 703) */
+ *   operations: 5252 (add 1506, mul 1562, div 189, sqrt 16, transcendental 115, compare 1121, select 743) */
 #define TELE_ADB_F32_CONTROLLER_STEP_N_IN 48
 #define TELE_ADB_F32_CONTROLLER_STEP_N_OUT 53
 #define TELE_ADB_F32_CONTROLLER_STEP_N_WORK 135  /* scalar temporaries on the stack */
