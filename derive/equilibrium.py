@@ -112,23 +112,25 @@ def binomial_coefficients(gamma: float, terms: int = POWER_SERIES_TERMS) -> list
     return out
 
 
+def _halley_correction(r, dr, ddr):
+    """``(q/(1 - t), |t| < 1/2)`` with ``q = r/slope``, ``t = min(q r''/(2 slope), 1/2)``,
+    ``slope = min(r', -_FLAT_SLOPE)``: Halley's correction ``r slope/max(slope^2 - r r''/2, slope^2/2)``
+    as one division, and whether it is nearly Newton's."""
+    slope = ca.fmin(dr, -_FLAT_SLOPE)
+    correction = r * slope / ca.fmax(slope * slope - 0.5 * r * ddr, 0.5 * slope * slope)
+    return correction, ca.fabs(r * ddr) < slope * slope
+
+
 def _halley_from_balance(a, b, G, iy1, iy2, gamma: float):
     """``(delta, trusted)``: one Halley step of :func:`halley_step`'s residual from ``delta = 0``,
-    where ``w1 = w2 = 1`` make ``r``, ``r'`` and ``r''`` a few products (no series, no libm, no sqrt)
-    [R]. Halley's step is off by O(delta^3) like a Padé root of the balance, but where the curvature
-    term ``t = r r''/(2 r'^2)`` reaches 1/2 the ``1 - t`` form shrinks the step (far below the
-    root, and a step from there barely moves: the early stop would end the iteration at once), so
-    the start is ``trusted`` only where ``|r r''| < r'^2``: ``|t| < 1/2``.
+    where ``w1 = w2 = 1`` leave ``r``, ``r'`` and ``r''`` a few products (CasADi folds the zero; no
+    series, no libm, no sqrt) [R]. Halley's step is off by O(delta^3) like a Padé root of the
+    balance, but where the curvature term ``t = r r''/(2 r'^2)`` reaches 1/2 the ``1 - t`` form
+    shrinks the step (far below the root, and a step from there barely moves: the early stop would
+    end the iteration at once), so the start is ``trusted`` only where ``|t| < 1/2``.
     tests/test_equilibrium.py::test_the_controller_root_trusts_the_balance_start_only_where_it_is_nearly_newtons."""
-    dw1, dw2 = gamma * iy1, -gamma * iy2
-    ddw1, ddw2 = (gamma - 1) * dw1 * iy1, -(gamma - 1) * dw2 * iy2
-    s = b + G
-    r = a - s
-    dr = (a - G) * dw2 - s * dw1
-    ddr = a * ddw2 - b * ddw1 - G * (ddw1 + 2 * dw1 * dw2 + ddw2)
-    slope = ca.fmin(dr, -_FLAT_SLOPE)
-    trusted = ca.fabs(r * ddr) < slope * slope
-    return -r * slope / ca.fmax(slope * slope - 0.5 * r * ddr, 0.5 * slope * slope), trusted
+    correction, trusted = _halley_correction(*adiabatic_residual(ca.SX(0.0), a, b, G, iy1, iy2, gamma))
+    return -correction, trusted
 
 
 def adiabatic_residual(delta, a, b, G, iy1, iy2, gamma):
@@ -200,9 +202,7 @@ def halley_step(gamma: float) -> ca.Function:
         left = r > 0
         lo = ca.if_else(left, delta, lo)
         hi = ca.if_else(left, hi, delta)
-        slope = ca.fmin(dr, -_FLAT_SLOPE)
-        # delta - q/(1 - t), q = r/slope, t = min(q r''/(2 slope), 1/2), as one division
-        halley = delta - r * slope / ca.fmax(slope * slope - 0.5 * r * ddr, 0.5 * slope * slope)
+        halley = delta - _halley_correction(r, dr, ddr)[0]
         inside = ca.logic_and(halley >= lo, halley <= hi)
         delta = ca.if_else(inside, halley, 0.5 * (lo + hi))
         _STEPS[gamma, inline] = ca.Function("adiabatic_root_step", [v], [ca.vertcat(delta, lo, hi)],

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     346eed26408425f3de40118d1aa3f55b7000cf7c977cb76b3d0a45da6e10b232
- * generator hash: bc2da8ddb063aa6cd82944598624b41f2128e5eda9e8f2f40e546290d20d0350
+ * generator hash: 207b866ef66cdc76ed13fa539f59b18262ac8a96e02423f9e88447bb787906f8
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                     1506
  *   energy_rates                   1389
- *   controller_init                 602
- *   controller_step                2562
+ *   controller_init                 603
+ *   controller_step                2564
  *   design_flows                    289
  */
 /* ========================================================================================== */
@@ -248,7 +248,7 @@ int hpa_adb_energy_rates(const double *in, double *out);
 /* hpa_adb_controller_init: initial controller state from the first measurement. [R] THEORY §6.3; tests/test_hpa.py
  *   in:  meas[5] (mixed), params[16] (mixed)
  *   out: state[11] (mixed)
- *   operations: 602 (add 172, mul 229, div 23, sqrt 1, transcendental 18, compare 102, select 57) */
+ *   operations: 603 (add 173, mul 229, div 23, sqrt 1, transcendental 18, compare 102, select 57) */
 #define HPA_ADB_CONTROLLER_INIT_N_IN 21
 #define HPA_ADB_CONTROLLER_INIT_N_OUT 11
 #define HPA_ADB_CONTROLLER_INIT_N_WORK 32  /* scalar temporaries on the stack */
@@ -292,7 +292,7 @@ int hpa_adb_controller_init(const double *in, double *out);
 /* hpa_adb_controller_step: one fixed-step update of the passive amplifier controller. [R] THEORY §6.1-6.3; tests/test_hpa.py (Lyapunov identity), tests/test_passivity.py
  *   in:  state[11] (mixed), meas[5] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2562 (add 755, mul 777, div 90, sqrt 8, transcendental 45, compare 505, select 382) */
+ *   operations: 2564 (add 757, mul 777, div 90, sqrt 8, transcendental 45, compare 505, select 382) */
 #define HPA_ADB_CONTROLLER_STEP_N_IN 32
 #define HPA_ADB_CONTROLLER_STEP_N_OUT 35
 #define HPA_ADB_CONTROLLER_STEP_N_WORK 160  /* scalar temporaries on the stack */

@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_im_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     abfb67ebcc74dfe04f90366c45b3ec53f100de06fc7c30244c1dd63987b78588
- * generator hash: bc2da8ddb063aa6cd82944598624b41f2128e5eda9e8f2f40e546290d20d0350
+ * generator hash: 207b866ef66cdc76ed13fa539f59b18262ac8a96e02423f9e88447bb787906f8
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flow_32                    68
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                     1506
  *   energy_rates                   1389
- *   controller_init                 602
- *   controller_step                2497
+ *   controller_init                 603
+ *   controller_step                2499
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_IM_ADB_F32_H
@@ -245,7 +245,7 @@ int hpa_im_adb_f32_energy_rates(const float *in, float *out);
 /* hpa_im_adb_f32_controller_init: initial controller state from the first measurement. [R] THEORY §6.3, §9; tests/test_metering.py
  *   in:  meas[6] (mixed), params[22] (mixed)
  *   out: state[14] (mixed)
- *   operations: 602 (add 172, mul 229, div 23, sqrt 1, transcendental 18, compare 102, select 57) */
+ *   operations: 603 (add 173, mul 229, div 23, sqrt 1, transcendental 18, compare 102, select 57) */
 #define HPA_IM_ADB_F32_CONTROLLER_INIT_N_IN 28
 #define HPA_IM_ADB_F32_CONTROLLER_INIT_N_OUT 14
 #define HPA_IM_ADB_F32_CONTROLLER_INIT_N_WORK 33  /* scalar temporaries on the stack */
@@ -299,7 +299,7 @@ int hpa_im_adb_f32_controller_init(const float *in, float *out);
 /* hpa_im_adb_f32_controller_step: one fixed-step update of the passive amplifier on two 3/2 valves, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[14] (mixed), meas[6] (mixed), params[22] (mixed)
  *   out: u[2] (m^2), next_state[14] (mixed), diag[27] (mixed), command[2] (m^2)
- *   operations: 2497 (add 751, mul 754, div 78, sqrt 8, transcendental 45, compare 485, select 376) */
+ *   operations: 2499 (add 753, mul 754, div 78, sqrt 8, transcendental 45, compare 485, select 376) */
 #define HPA_IM_ADB_F32_CONTROLLER_STEP_N_IN 42
 #define HPA_IM_ADB_F32_CONTROLLER_STEP_N_OUT 45
 #define HPA_IM_ADB_F32_CONTROLLER_STEP_N_WORK 179  /* scalar temporaries on the stack */

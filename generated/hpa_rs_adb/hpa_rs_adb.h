@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_rs_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     4fc43b991c9f86a269da7292f90abe5ea5f61129127654cf7b69a50a96780c25
- * generator hash: bc2da8ddb063aa6cd82944598624b41f2128e5eda9e8f2f40e546290d20d0350
+ * generator hash: 207b866ef66cdc76ed13fa539f59b18262ac8a96e02423f9e88447bb787906f8
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                     1506
  *   energy_rates                   1389
- *   controller_init                 602
- *   controller_step                2572
+ *   controller_init                 603
+ *   controller_step                2574
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_HPA_RS_ADB_H
@@ -247,7 +247,7 @@ int hpa_rs_adb_energy_rates(const double *in, double *out);
 /* hpa_rs_adb_controller_init: initial controller state from the first measurement. [R] THEORY §6.3, §9; tests/test_metering.py
  *   in:  meas[6] (mixed), params[16] (mixed)
  *   out: state[11] (mixed)
- *   operations: 602 (add 172, mul 229, div 23, sqrt 1, transcendental 18, compare 102, select 57) */
+ *   operations: 603 (add 173, mul 229, div 23, sqrt 1, transcendental 18, compare 102, select 57) */
 #define HPA_RS_ADB_CONTROLLER_INIT_N_IN 22
 #define HPA_RS_ADB_CONTROLLER_INIT_N_OUT 11
 #define HPA_RS_ADB_CONTROLLER_INIT_N_WORK 32  /* scalar temporaries on the stack */
@@ -292,7 +292,7 @@ int hpa_rs_adb_controller_init(const double *in, double *out);
 /* hpa_rs_adb_controller_step: one fixed-step update of the passive amplifier on a 5/3 valve, measured supply. [R] THEORY §6.1-6.3, §9; tests/test_metering.py
  *   in:  state[11] (mixed), meas[6] (mixed), params[16] (mixed)
  *   out: u (m^2), next_state[11] (mixed), diag[22] (mixed), command (m^2)
- *   operations: 2572 (add 757, mul 777, div 90, sqrt 8, transcendental 45, compare 509, select 386) */
+ *   operations: 2574 (add 759, mul 777, div 90, sqrt 8, transcendental 45, compare 509, select 386) */
 #define HPA_RS_ADB_CONTROLLER_STEP_N_IN 33
 #define HPA_RS_ADB_CONTROLLER_STEP_N_OUT 35
 #define HPA_RS_ADB_CONTROLLER_STEP_N_WORK 161  /* scalar temporaries on the stack */

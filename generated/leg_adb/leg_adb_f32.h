@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/leg_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     502c037c663d9507f6a314d638968e011919fe2733a5cc57e0ea0dbce81cf180
- * generator hash: bc2da8ddb063aa6cd82944598624b41f2128e5eda9e8f2f40e546290d20d0350
+ * generator hash: 207b866ef66cdc76ed13fa539f59b18262ac8a96e02423f9e88447bb787906f8
  * Arithmetic operations per function:
  *   valve_flow_hip                   40
  *   valve_flows_hip                 134
@@ -35,8 +35,8 @@
  *   actuator_exergy_thigh           210
  *   port_gains_thigh               1506
  *   energy_rates_thigh             1390
- *   controller_init                1906
- *   controller_step                8881
+ *   controller_init                1909
+ *   controller_step                8887
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_LEG_ADB_F32_H
@@ -473,10 +473,10 @@ int leg_adb_f32_energy_rates_thigh(const float *in, float *out);
 /* leg_adb_f32_controller_init: initial leg controller state from the first measurement. [R] THEORY §8; tests/test_leg.py
  *   in:  meas[21] (mixed), params[40] (mixed)
  *   out: state[45] (mixed)
- *   operations: 1906 (add 543, mul 698, div 69, sqrt 9, transcendental 63, compare 343, select 181) */
+ *   operations: 1909 (add 546, mul 698, div 69, sqrt 9, transcendental 63, compare 343, select 181) */
 #define LEG_ADB_F32_CONTROLLER_INIT_N_IN 61
 #define LEG_ADB_F32_CONTROLLER_INIT_N_OUT 45
-#define LEG_ADB_F32_CONTROLLER_INIT_N_WORK 71  /* scalar temporaries on the stack */
+#define LEG_ADB_F32_CONTROLLER_INIT_N_WORK 70  /* scalar temporaries on the stack */
 #define LEG_ADB_F32_CONTROLLER_INIT_IN_MEAS 0
 #define LEG_ADB_F32_CONTROLLER_INIT_IN_MEAS_Q1 0
 #define LEG_ADB_F32_CONTROLLER_INIT_IN_MEAS_Q2 1
@@ -591,7 +591,7 @@ int leg_adb_f32_controller_init(const float *in, float *out);
 /* leg_adb_f32_controller_step: one fixed-step update of the passive crawler-leg controller. [R] THEORY §8, §6.2-6.3, §7; tests/test_leg.py
  *   in:  state[45] (mixed), meas[21] (mixed), params[40] (mixed)
  *   out: u[6] (mixed), next_state[45] (mixed), diag[55] (mixed), command[6] (mixed)
- *   operations: 8881 (add 2655, mul 2650, div 345, sqrt 40, transcendental 201, compare 1773, select 1217) */
+ *   operations: 8887 (add 2661, mul 2650, div 345, sqrt 40, transcendental 201, compare 1773, select 1217) */
 #define LEG_ADB_F32_CONTROLLER_STEP_N_IN 106
 #define LEG_ADB_F32_CONTROLLER_STEP_N_OUT 112
 #define LEG_ADB_F32_CONTROLLER_STEP_N_WORK 361  /* scalar temporaries on the stack */

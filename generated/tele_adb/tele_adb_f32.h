@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: bc2da8ddb063aa6cd82944598624b41f2128e5eda9e8f2f40e546290d20d0350
+ * generator hash: 207b866ef66cdc76ed13fa539f59b18262ac8a96e02423f9e88447bb787906f8
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
@@ -20,8 +20,8 @@
  *   actuator_exergy                 207
  *   port_gains                     1506
  *   energy_rates                   1389
- *   controller_init                1421
- *   controller_step                5252
+ *   controller_init                1423
+ *   controller_step                5256
  */
 /* ========================================================================================== */
 #ifndef PNEUPASS_TELE_ADB_F32_H
@@ -247,7 +247,7 @@ int tele_adb_f32_energy_rates(const float *in, float *out);
 /* tele_adb_f32_controller_init: initial teleoperator state from the first measurement. [R] THEORY §7; tests/test_teleoperator.py
  *   in:  meas[9] (mixed), params[21] (mixed)
  *   out: state[18] (mixed)
- *   operations: 1421 (add 402, mul 544, div 50, sqrt 2, transcendental 52, compare 236, select 135) */
+ *   operations: 1423 (add 404, mul 544, div 50, sqrt 2, transcendental 52, compare 236, select 135) */
 #define TELE_ADB_F32_CONTROLLER_INIT_N_IN 30
 #define TELE_ADB_F32_CONTROLLER_INIT_N_OUT 18
 #define TELE_ADB_F32_CONTROLLER_INIT_N_WORK 18  /* scalar temporaries on the stack */
@@ -307,7 +307,7 @@ int tele_adb_f32_controller_init(const float *in, float *out);
 /* tele_adb_f32_controller_step: one fixed-step update of the passive teleoperator, 1 slave(s). [R] THEORY §7, §6.2-6.3; tests/test_teleoperator.py
  *   in:  state[18] (mixed), meas[9] (mixed), params[21] (mixed)
  *   out: u[2] (mixed), next_state[18] (mixed), diag[31] (mixed), command[2] (mixed)
- *   operations: 5252 (add 1506, mul 1562, div 189, sqrt 16, transcendental 115, compare 1121, select 743) */
+ *   operations: 5256 (add 1510, mul 1562, div 189, sqrt 16, transcendental 115, compare 1121, select 743) */
 #define TELE_ADB_F32_CONTROLLER_STEP_N_IN 48
 #define TELE_ADB_F32_CONTROLLER_STEP_N_OUT 53
 #define TELE_ADB_F32_CONTROLLER_STEP_N_WORK 135  /* scalar temporaries on the stack */
