@@ -8,7 +8,8 @@ number of multiplies and adds plus one square per level, in ``ceil(log2 n)`` lev
 ``z**(2k)`` as the square of ``z**k``).
 
 Used where the variable is a symbol of its own (derive/divided.py's quotients are CasADi functions
-of ``z``). Where it is a compound expression, sympy distributes each level's numeric coefficient
+of ``z``) or a CasADi SX value (derive/equilibrium.py's binomial series of ``(1+z)^gamma`` in the
+root's Halley step, whose powers the SX graph shares as built). Where a sympy variable is a compound expression, sympy distributes each level's numeric coefficient
 into it (``c (P - Po)/Po`` becomes ``c P/Po - c``, and ``z^8`` brings ``Po^8``, beyond float32), so
 derive/energy.py's series, whose ``z`` is such an expression, stay in Horner's form.
 """
@@ -16,7 +17,7 @@ from __future__ import annotations
 
 
 def estrin(coefficients, z):
-    """``sum_k coefficients[k] z^k`` in Estrin's order (sympy or float)."""
+    """``sum_k coefficients[k] z^k`` in Estrin's order (sympy, CasADi SX or float)."""
     terms = list(coefficients)
     power = z
     while len(terms) > 1:

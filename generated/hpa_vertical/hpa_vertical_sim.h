@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/hpa_vertical.toml; edit that file or derive/ and run `make generate`.
  * model hash:     1dbeb92671b8f0f7d66dbfec601dcfc6992297e64328dca920116506ae262aec
- * generator hash: 207b866ef66cdc76ed13fa539f59b18262ac8a96e02423f9e88447bb787906f8
+ * generator hash: a36b6be3e8c979b7172372c3b840328e899f22faddbff5907de264438265f6cd
  * Arithmetic operations per function:
  *   plant_step                    53643
  *   plant_init                       77

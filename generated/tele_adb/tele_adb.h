@@ -3,7 +3,7 @@
  * Made by pneupass 0.1.0 (sympy 1.14.0, casadi 3.8.2) from
  * models/tele_adb.toml; edit that file or derive/ and run `make generate`.
  * model hash:     2815a39b43f7b123370c4bfebfc7fd96549b7dd33fbb9840a73821e38b44358f
- * generator hash: 207b866ef66cdc76ed13fa539f59b18262ac8a96e02423f9e88447bb787906f8
+ * generator hash: a36b6be3e8c979b7172372c3b840328e899f22faddbff5907de264438265f6cd
  * Arithmetic operations per function:
  *   valve_flow                       40
  *   valve_flows                     134
